@@ -1,0 +1,2 @@
+//! raypick: ray-cast picking and scene queries.
+#![warn(missing_docs)]
