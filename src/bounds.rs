@@ -1,0 +1,279 @@
+//! Axis-aligned boxes and bounding spheres, both built to contain their
+//! points *after* rounding to f32.
+
+use glam::{Affine3A, DVec3, Vec3, Vec3A};
+
+/// An axis-aligned box `[min, max]` (inclusive), in whatever space its
+/// points were given.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    /// Smallest corner.
+    pub min: Vec3,
+    /// Largest corner.
+    pub max: Vec3,
+}
+
+impl Aabb {
+    /// The empty box (`min = +∞`, `max = −∞`); the identity of [`Aabb::union`].
+    pub const EMPTY: Self = Self {
+        min: Vec3::INFINITY,
+        max: Vec3::NEG_INFINITY,
+    };
+
+    /// The tight box around `points` ([`Aabb::EMPTY`] for none).
+    pub fn from_points(points: impl IntoIterator<Item = Vec3>) -> Self {
+        points.into_iter().fold(Self::EMPTY, |b, p| Self {
+            min: b.min.min(p),
+            max: b.max.max(p),
+        })
+    }
+
+    /// The smallest box holding both.
+    pub fn union(self, other: Self) -> Self {
+        Self {
+            min: self.min.min(other.min),
+            max: self.max.max(other.max),
+        }
+    }
+
+    /// Centre of the box.
+    pub fn center(self) -> Vec3 {
+        (self.min + self.max) * 0.5
+    }
+
+    /// `true` when `min ≤ max` on every axis.
+    pub fn is_valid(self) -> bool {
+        self.min.cmple(self.max).all()
+    }
+
+    /// A box that contains the image of this one under `world_from_local`,
+    /// padded outward by a few ulps of its magnitude so that every
+    /// transformed point, rounded to f32, lies inside.
+    pub fn transformed(self, world_from_local: &Affine3A) -> Self {
+        // Arvo's method: centre moves as a point, half-extent by |linear|.
+        let center = world_from_local.transform_point3(self.center());
+        let half = (self.max - self.min) * 0.5;
+        let m = world_from_local.matrix3;
+        let abs_half = m.x_axis.abs() * half.x + m.y_axis.abs() * half.y + m.z_axis.abs() * half.z;
+        let abs_half = Vec3::from(abs_half);
+        Self {
+            min: center - abs_half,
+            max: center + abs_half,
+        }
+        .padded()
+    }
+
+    /// This box grown by `8 ε` of its largest coordinate magnitude on each
+    /// side. ε policy: the centre and half-extent above are each rounded a
+    /// few times (≤ 4 ulps of the largest magnitude); 8 ε covers them.
+    pub fn padded(self) -> Self {
+        let scale = self.min.abs().max(self.max.abs()).max_element();
+        let pad = Vec3::splat(scale * 8.0 * f32::EPSILON);
+        Self {
+            min: self.min - pad,
+            max: self.max + pad,
+        }
+    }
+}
+
+/// A bounding sphere, padded so that every point it was built from passes
+/// the f32 containment test `|p − c|² ≤ r²`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BoundingSphere {
+    /// Centre.
+    pub center: Vec3,
+    /// Radius (≥ 0).
+    pub radius: f32,
+}
+
+impl BoundingSphere {
+    /// The sphere centred on the box centre of `points` with the largest
+    /// distance as radius (within 1.09 of the minimal sphere on real meshes,
+    /// FACTS.md), computed in f64 and padded by `r·4ε + 4ε·max|c|` so the
+    /// rounding of centre and radius to f32 cannot exclude a point.
+    pub fn from_points(points: &[Vec3]) -> Self {
+        let center = Aabb::from_points(points.iter().copied()).center();
+        let c64 = center.as_dvec3();
+        let r64 = points
+            .iter()
+            .map(|p| p.as_dvec3().distance(c64))
+            .fold(0.0_f64, f64::max);
+        let eps = f32::EPSILON as f64;
+        let radius = r64 * (1.0 + 4.0 * eps) + 4.0 * eps * c64.abs().max_element();
+        Self {
+            center,
+            radius: radius as f32,
+        }
+    }
+
+    /// The image of this sphere under `world_from_local`: the centre moves
+    /// as a point, the radius scales by an upper bound of the linear part's
+    /// largest singular value (√ of the Gershgorin bound on `AᵀA`, exact for
+    /// `R·S`), padded by a few ulps.
+    pub fn transformed(self, world_from_local: &Affine3A) -> Self {
+        let m = world_from_local.matrix3.as_dmat3();
+        let ata = m.transpose() * m;
+        let rows = [ata.row(0), ata.row(1), ata.row(2)];
+        let bound = rows
+            .iter()
+            .map(|r| r.abs().element_sum())
+            .fold(0.0, f64::max);
+        let center = world_from_local.transform_point3(self.center);
+        let eps = f32::EPSILON as f64;
+        let radius = self.radius as f64 * bound.sqrt() * (1.0 + 8.0 * eps)
+            + 8.0 * eps * center.as_dvec3().abs().max_element();
+        Self {
+            center,
+            radius: radius as f32,
+        }
+    }
+
+    /// Whether the ray `origin + t·direction` can meet the ball for some
+    /// `t ∈ [t_min, t_max]`. Conservative: it never rejects a ray that meets
+    /// the sphere (a false reject is a missed pick); it may accept a few that
+    /// graze it.
+    ///
+    /// Uses the stable form of Haines, Günther and Akenine-Möller, "Precision
+    /// Improvements for Ray/Sphere Intersection" (Ray Tracing Gems ch. 7):
+    /// the discriminant is `r² − |f − (f·d/d·d) d|²`, the squared distance
+    /// from the centre to the line, which does not cancel catastrophically
+    /// when the sphere is far away.
+    pub fn intersects_ray(&self, origin: Vec3A, direction: Vec3A, t_min: f32, t_max: f32) -> bool {
+        // f64 throughout: this runs once per candidate instance, not per
+        // triangle, and f64 makes the far-from-origin case exact enough.
+        let o = DVec3::from(Vec3::from(origin));
+        let d = DVec3::from(Vec3::from(direction));
+        let f = o - self.center.as_dvec3();
+        let a = d.length_squared();
+        if !(a > 0.0) {
+            return false;
+        }
+        let r = self.radius as f64;
+        let b = -f.dot(d); // half of the usual b, negated
+        let closest = f + (b / a) * d; // f − (f·d / d·d) d
+        let disc = r * r - closest.length_squared();
+        // Reject only on a clearly negative discriminant: 1e-12 relative.
+        if disc < -1e-12 * r * r {
+            return false;
+        }
+        let disc = disc.max(0.0);
+        let q = b + b.signum() * (a * disc).sqrt();
+        let c = f.length_squared() - r * r;
+        let (t0, t1) = if q == 0.0 {
+            // b == 0 and disc == 0: tangent at t = 0 or origin at centre.
+            let h = (disc / a).sqrt();
+            (-h, h)
+        } else {
+            let (x, y) = (c / q, q / a);
+            (x.min(y), x.max(y))
+        };
+        // Slack of 1e-9 relative in t: conservative against the rounding above.
+        let slack = 1e-9 * (t0.abs().max(t1.abs()) + 1.0);
+        t1 + slack >= t_min as f64 && t0 - slack <= t_max as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{Quat, Vec3A};
+
+    /// splitmix64, for seeded loops.
+    fn rng(state: &mut u64) -> f32 {
+        *state = state.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+    }
+
+    #[test]
+    fn sphere_contains_every_point_in_f32_far_from_origin() {
+        let mut s = 7;
+        for &offset in &[0.0, 1e3, 1e5, 1e7] {
+            let points: Vec<Vec3> = (0..2000)
+                .map(|_| {
+                    Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)) * 2.0 - 1.0
+                        + Vec3::splat(offset)
+                })
+                .collect();
+            let sphere = BoundingSphere::from_points(&points);
+            for p in &points {
+                assert!((*p - sphere.center).length_squared() <= sphere.radius * sphere.radius);
+            }
+        }
+    }
+
+    #[test]
+    fn cube_corners_sphere_is_tight() {
+        let corners: Vec<Vec3> = (0..8)
+            .map(|i| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32))
+            .collect();
+        let s = BoundingSphere::from_points(&corners);
+        let minimal = 3f32.sqrt() / 2.0;
+        assert!(s.radius >= minimal && s.radius < minimal * 1.0001);
+    }
+
+    #[test]
+    fn stable_ray_sphere_never_misses_far_spheres() {
+        // Oracle: a ray aimed at a point inside the ball must hit it (RTG ch. 7
+        // measured 22 % misses for the classic form at L/r = 1e4).
+        let mut s = 11;
+        for &dist in &[1e1f32, 1e3, 1e4, 1e5] {
+            let sphere = BoundingSphere {
+                center: Vec3::new(dist, 0.0, 0.0),
+                radius: 1.0,
+            };
+            for _ in 0..2000 {
+                let target = sphere.center
+                    + (Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)) * 2.0 - 1.0) * 0.57;
+                let d = Vec3A::from(target);
+                assert!(
+                    sphere.intersects_ray(Vec3A::ZERO, d, 0.0, f32::INFINITY),
+                    "{dist}"
+                );
+            }
+            // And a clear miss is rejected.
+            assert!(!sphere.intersects_ray(Vec3A::ZERO, Vec3A::Y, 0.0, f32::INFINITY));
+            // Behind the origin, or beyond t_max: rejected.
+            assert!(!sphere.intersects_ray(Vec3A::ZERO, -Vec3A::X, 0.0, f32::INFINITY));
+            assert!(!sphere.intersects_ray(Vec3A::ZERO, Vec3A::X, 0.0, 0.5 * (dist - 1.0)));
+        }
+    }
+
+    #[test]
+    fn transformed_sphere_and_box_contain_transformed_points() {
+        let mut s = 3;
+        for _ in 0..200 {
+            let scale = Vec3::new(
+                rng(&mut s) * 10.0 + 0.01,
+                rng(&mut s) * 3.0 + 0.1,
+                -(rng(&mut s) + 0.2),
+            );
+            let rot = Quat::from_euler(
+                glam::EulerRot::XYZ,
+                rng(&mut s) * 6.0,
+                rng(&mut s),
+                rng(&mut s) * 3.0,
+            );
+            let shear = Affine3A::from_cols_array(&[
+                1.0, 0.3, 0.0, 0.0, 1.0, 0.0, 0.5, 0.0, 1.0, 0.0, 0.0, 0.0,
+            ]);
+            let m = Affine3A::from_scale_rotation_translation(
+                scale,
+                rot,
+                Vec3::splat(rng(&mut s) * 1e4),
+            ) * shear;
+            let points: Vec<Vec3> = (0..100)
+                .map(|_| Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)) * 4.0 - 2.0)
+                .collect();
+            let sphere = BoundingSphere::from_points(&points).transformed(&m);
+            let aabb = Aabb::from_points(points.iter().copied()).transformed(&m);
+            for p in &points {
+                let w = m.transform_point3(*p);
+                assert!((w - sphere.center).length() <= sphere.radius);
+                assert!(w.cmpge(aabb.min).all() && w.cmple(aabb.max).all());
+            }
+        }
+    }
+}

@@ -1,0 +1,399 @@
+//! The scene: shared models, their instances, and the top-level BVH over the
+//! instances' world bounds.
+
+use std::collections::HashMap;
+use std::sync::OnceLock;
+use std::time::Duration;
+
+use glam::Affine3A;
+use obvhs::{bvh2::builder::build_bvh2, bvh2::Bvh2, BvhBuildParams};
+use thiserror::Error;
+
+use crate::bounds::{Aabb, BoundingSphere};
+use crate::bvh::{self, to_obvhs};
+use crate::model::Model;
+
+/// Index of a model in its [`Scene`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ModelId(pub u32);
+
+/// A stable instance id: never reused within a scene, even after removal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct InstanceId(pub u32);
+
+/// Where an instance came from, so that tools can name it in the file's
+/// terms.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Source {
+    /// Made in code.
+    #[default]
+    Code,
+    /// Model `model` of a source in model order (OBJ: the order tobj returns
+    /// models; the built-in scene: its model list).
+    Model {
+        /// Index in the source's model order.
+        model: usize,
+    },
+    /// A glTF node's mesh primitive.
+    Gltf {
+        /// glTF node index.
+        node: usize,
+        /// Primitive index within the node's mesh.
+        primitive: usize,
+    },
+}
+
+/// Why an edit was refused. The scene is unchanged after any error.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SceneError {
+    /// The model id does not name a model of this scene.
+    #[error("unknown model {0:?}")]
+    UnknownModel(ModelId),
+    /// The instance id does not name a live instance.
+    #[error("unknown instance {0:?}")]
+    UnknownInstance(InstanceId),
+    /// The transform has a NaN or infinite entry.
+    #[error("transform is not finite")]
+    NonFiniteTransform,
+    /// The linear part cannot be inverted (determinant {0:e} is zero or its
+    /// inverse is not finite).
+    #[error("transform is singular (determinant {0:e})")]
+    SingularTransform(f32),
+}
+
+/// One placement of a model. Tens of bytes: never a copy of geometry.
+#[derive(Clone, Debug)]
+pub struct Instance {
+    /// The model placed.
+    pub model: ModelId,
+    /// Model-to-world, `T_w · R_w · S_w` in general form (shear and mirroring
+    /// allowed).
+    pub world_from_local: Affine3A,
+    /// The cached inverse of `world_from_local`.
+    pub local_from_world: Affine3A,
+    /// Only rays whose settings' mask shares a bit with this are tested.
+    pub mask: u32,
+    /// Where the instance came from.
+    pub source: Source,
+    /// World-space bounding sphere (the model's, transformed and padded).
+    pub(crate) world_sphere: BoundingSphere,
+}
+
+impl Instance {
+    /// `true` when the transform mirrors (negative determinant): winding and
+    /// tangent handedness flip in world space.
+    pub fn is_mirrored(&self) -> bool {
+        self.world_from_local.matrix3.determinant() < 0.0
+    }
+}
+
+/// Models, instances and the top-level BVH.
+///
+/// Queries take `&self` and are safe from many threads at once. Every edit
+/// takes `&mut self` and the next query sees it: moves refit the top level in
+/// place (boxes only grow, so it stays conservative); additions drop it, and
+/// the first query after rebuilds it once (`OnceLock`).
+#[derive(Debug, Default)]
+pub struct Scene {
+    pub(crate) models: Vec<Model>,
+    pub(crate) instances: Vec<Option<Instance>>,
+    pub(crate) top: OnceLock<TopLevel>,
+}
+
+/// The top-level BVH. Its primitives are *groups* of instances whose world
+/// boxes are bit-identical: obvhs's PLOC builder degenerates into a chain on
+/// many identical boxes (FACTS.md trap 3: depth n, quadratic build, stack
+/// overflow), so duplicates placed in the same spot share one leaf entry.
+pub(crate) struct TopLevel {
+    pub bvh: Bvh2,
+    pub depth: usize,
+    /// Members of group `g`: `members[group_start[g]..group_start[g + 1]]`.
+    pub group_start: Vec<u32>,
+    pub members: Vec<u32>,
+    group_box: Vec<Aabb>,
+    group_of: Vec<u32>,
+    leaf_of_group: Vec<u32>,
+    parents: Vec<u32>,
+    moves: usize,
+}
+
+const NO_GROUP: u32 = u32::MAX;
+
+impl std::fmt::Debug for TopLevel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("TopLevel")
+            .field("groups", &self.group_box.len())
+            .field("depth", &self.depth)
+            .finish()
+    }
+}
+
+impl TopLevel {
+    fn build(instances: &[Option<Instance>], models: &[Model]) -> Self {
+        let mut groups: HashMap<[u32; 6], Vec<u32>> = HashMap::new();
+        let mut order = Vec::new();
+        for (i, inst) in instances.iter().enumerate() {
+            let Some(inst) = inst else { continue };
+            let b = world_box(inst, models);
+            let key = [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(f32::to_bits);
+            groups
+                .entry(key)
+                .or_insert_with(|| {
+                    order.push((key, b));
+                    Vec::new()
+                })
+                .push(i as u32);
+        }
+        let mut group_start = vec![0];
+        let mut members = Vec::new();
+        let mut group_box = Vec::new();
+        let mut group_of = vec![NO_GROUP; instances.len()];
+        for (g, (key, b)) in order.iter().enumerate() {
+            for &m in &groups[key] {
+                group_of[m as usize] = g as u32;
+                members.push(m);
+            }
+            group_start.push(members.len() as u32);
+            group_box.push(*b);
+        }
+        let boxes: Vec<_> = group_box.iter().map(|b| to_obvhs(*b)).collect();
+        let bvh = if boxes.is_empty() {
+            Bvh2::default()
+        } else {
+            build_bvh2(
+                &boxes,
+                BvhBuildParams::very_fast_build(),
+                &mut Duration::default(),
+            )
+        };
+        let mut parents = Vec::new();
+        Bvh2::compute_parents(&bvh.nodes, &mut parents);
+        let mut leaf_of_group = vec![0; group_box.len()];
+        for (n, node) in bvh.nodes.iter().enumerate() {
+            if node.is_leaf() {
+                for slot in node.first_index..node.first_index + node.prim_count {
+                    leaf_of_group[bvh.primitive_indices[slot as usize] as usize] = n as u32;
+                }
+            }
+        }
+        Self {
+            depth: bvh::depth(&bvh),
+            bvh,
+            group_start,
+            members,
+            group_box,
+            group_of,
+            leaf_of_group,
+            parents,
+            moves: 0,
+        }
+    }
+
+    /// Members of the group in leaf slot `slot`.
+    pub fn group(&self, slot: usize) -> &[u32] {
+        let g = self.bvh.primitive_indices[slot] as usize;
+        &self.members[self.group_start[g] as usize..self.group_start[g + 1] as usize]
+    }
+
+    /// Grows the group box of `instance` to hold `b` and refits the path to
+    /// the root. Returns `false` when the instance is not in this tree.
+    fn grow(&mut self, instance: usize, b: Aabb) -> bool {
+        let Some(&g) = self.group_of.get(instance) else {
+            return false;
+        };
+        if g == NO_GROUP {
+            return false;
+        }
+        let g = g as usize;
+        self.group_box[g] = self.group_box[g].union(b);
+        let mut node = self.leaf_of_group[g] as usize;
+        let n = &self.bvh.nodes[node];
+        let leaf_box = (n.first_index..n.first_index + n.prim_count)
+            .map(|s| self.group_box[self.bvh.primitive_indices[s as usize] as usize])
+            .fold(Aabb::EMPTY, Aabb::union);
+        self.bvh.nodes[node].set_aabb(to_obvhs(leaf_box));
+        while node != 0 {
+            node = self.parents[node] as usize;
+            let first = self.bvh.nodes[node].first_index as usize;
+            let u = self.bvh.nodes[first]
+                .aabb()
+                .union(self.bvh.nodes[first + 1].aabb());
+            self.bvh.nodes[node].set_aabb(u);
+        }
+        self.moves += 1;
+        true
+    }
+}
+
+fn world_box(inst: &Instance, models: &[Model]) -> Aabb {
+    models[inst.model.0 as usize]
+        .aabb()
+        .transformed(&inst.world_from_local)
+}
+
+/// Checks a transform and returns its inverse.
+fn invert(world_from_local: &Affine3A) -> Result<Affine3A, SceneError> {
+    if !world_from_local.is_finite() {
+        return Err(SceneError::NonFiniteTransform);
+    }
+    let det = world_from_local.matrix3.determinant();
+    let inverse = world_from_local.inverse();
+    if det == 0.0 || !inverse.is_finite() {
+        return Err(SceneError::SingularTransform(det));
+    }
+    Ok(inverse)
+}
+
+impl Scene {
+    /// An empty scene.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a model; any number of instances may share it.
+    pub fn add_model(&mut self, model: Model) -> ModelId {
+        self.models.push(model);
+        ModelId(self.models.len() as u32 - 1)
+    }
+
+    /// Places `model` with `world_from_local` (mask `u32::MAX`, source
+    /// [`Source::Code`]).
+    pub fn add_instance(
+        &mut self,
+        model: ModelId,
+        world_from_local: Affine3A,
+    ) -> Result<InstanceId, SceneError> {
+        self.add_instance_with(model, world_from_local, u32::MAX, Source::Code)
+    }
+
+    /// Places `model` with a mask and a source.
+    pub fn add_instance_with(
+        &mut self,
+        model: ModelId,
+        world_from_local: Affine3A,
+        mask: u32,
+        source: Source,
+    ) -> Result<InstanceId, SceneError> {
+        let m = self
+            .models
+            .get(model.0 as usize)
+            .ok_or(SceneError::UnknownModel(model))?;
+        let local_from_world = invert(&world_from_local)?;
+        let world_sphere = m.bounding_sphere().transformed(&world_from_local);
+        self.instances.push(Some(Instance {
+            model,
+            world_from_local,
+            local_from_world,
+            mask,
+            source,
+            world_sphere,
+        }));
+        self.top.take();
+        Ok(InstanceId(self.instances.len() as u32 - 1))
+    }
+
+    /// Moves an instance. The next query sees the new transform.
+    pub fn set_transform(
+        &mut self,
+        id: InstanceId,
+        world_from_local: Affine3A,
+    ) -> Result<(), SceneError> {
+        let local_from_world = invert(&world_from_local)?;
+        let inst = self
+            .instances
+            .get_mut(id.0 as usize)
+            .and_then(Option::as_mut)
+            .ok_or(SceneError::UnknownInstance(id))?;
+        let model = &self.models[inst.model.0 as usize];
+        inst.world_from_local = world_from_local;
+        inst.local_from_world = local_from_world;
+        inst.world_sphere = model.bounding_sphere().transformed(&world_from_local);
+        let b = model.aabb().transformed(&world_from_local);
+        let live = self.instances.len();
+        if let Some(top) = self.top.get_mut() {
+            // Refit in place while the tree's quality lasts; after many moves
+            // (grown boxes overlap) rebuild on the next query.
+            if !top.grow(id.0 as usize, b) || top.moves > 64 + live / 4 {
+                self.top.take();
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets an instance's mask.
+    pub fn set_mask(&mut self, id: InstanceId, mask: u32) -> Result<(), SceneError> {
+        self.instance_mut(id)?.mask = mask;
+        Ok(())
+    }
+
+    /// Removes an instance; its id is never reused.
+    pub fn remove_instance(&mut self, id: InstanceId) -> Result<Instance, SceneError> {
+        let removed = self
+            .instances
+            .get_mut(id.0 as usize)
+            .and_then(Option::take)
+            .ok_or(SceneError::UnknownInstance(id))?;
+        // The top level still lists it; queries skip removed slots.
+        Ok(removed)
+    }
+
+    fn instance_mut(&mut self, id: InstanceId) -> Result<&mut Instance, SceneError> {
+        self.instances
+            .get_mut(id.0 as usize)
+            .and_then(Option::as_mut)
+            .ok_or(SceneError::UnknownInstance(id))
+    }
+
+    /// A live instance.
+    pub fn instance(&self, id: InstanceId) -> Option<&Instance> {
+        self.instances.get(id.0 as usize).and_then(Option::as_ref)
+    }
+
+    /// Live instances with their ids, in id order.
+    pub fn instances(&self) -> impl Iterator<Item = (InstanceId, &Instance)> {
+        self.instances
+            .iter()
+            .enumerate()
+            .filter_map(|(i, inst)| inst.as_ref().map(|inst| (InstanceId(i as u32), inst)))
+    }
+
+    /// A model.
+    pub fn model(&self, id: ModelId) -> Option<&Model> {
+        self.models.get(id.0 as usize)
+    }
+
+    /// All models in id order.
+    pub fn models(&self) -> &[Model] {
+        &self.models
+    }
+
+    /// World-space bounds of every live instance (empty box for none).
+    pub fn world_bounds(&self) -> Aabb {
+        self.instances()
+            .map(|(_, inst)| world_box(inst, &self.models))
+            .fold(Aabb::EMPTY, Aabb::union)
+    }
+
+    /// The world-space box of an instance.
+    pub fn instance_bounds(&self, id: InstanceId) -> Option<Aabb> {
+        self.instance(id).map(|inst| world_box(inst, &self.models))
+    }
+
+    pub(crate) fn top_level(&self) -> &TopLevel {
+        self.top
+            .get_or_init(|| TopLevel::build(&self.instances, &self.models))
+    }
+
+    /// Builds the top-level BVH now if an edit dropped it (queries do it on
+    /// first need; call this to keep that cost off an interactive query).
+    pub fn commit(&self) {
+        self.top_level();
+    }
+
+    /// Total triangles over live instances (instanced count).
+    pub fn instanced_triangles(&self) -> usize {
+        self.instances()
+            .map(|(_, i)| self.models[i.model.0 as usize].mesh().triangles().len())
+            .sum()
+    }
+}
