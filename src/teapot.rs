@@ -1322,6 +1322,14 @@ mod tests {
         assert!((min.x + 1.5).abs() < 1e-6); // handle, Newell x = -3
         assert!(max.x > 1.65 && max.x < 1.7625, "spout tip {max}"); // inside the hull
         assert!((max.z - 1.0).abs() < 1e-6 && (min.z + 1.0).abs() < 1e-6); // body radius 2 · 0.5
+                                                                           // Documented direction of s: clockwise seen from above (+x towards +z) on
+                                                                           // patches 0, 4, 8, 20, 24; the other way on the bottom (28).
+        for p in [0, 4, 8, 20, 24, 28] {
+            let (start, end) = (eval_patch(p, 0.0, 0.5).0, eval_patch(p, 1.0, 0.5).0);
+            assert!(start.x > 0.1 && start.z.abs() < 1e-6, "patch {p}");
+            let sign = if p == 28 { -1.0 } else { 1.0 };
+            assert!(end.x.abs() < 1e-6 && end.z * sign > 0.1, "patch {p}");
+        }
     }
 
     #[test]
