@@ -510,9 +510,13 @@ const NEWELL_VERTICES: [[f64; 3]; 306] = [
 /// With this convention `cross(dP/ds, dP/dt)` points out of the teapot on all
 /// 32 patches of this data set: the mirrored copies in the table (quadrants
 /// 1–3 of each ring, the `−z` halves 13, 15, 17, 19 of handle and spout)
-/// already list their columns in reverse, which undoes the reflection. No patch needs flipping;
-/// the tests check the orientation of every patch against geometric facts
-/// about the shape, not against this code. (Other versions of the data, or
+/// already list their columns in reverse, which undoes the reflection. "Out"
+/// means away from the material of a thin shell: on the inner face of the
+/// rim's curl and of the spout's lip it points into the pot's opening or the
+/// spout's bore, and the inside of the body, seen through the lid gap, is a
+/// back face. No patch needs flipping; the tests check the orientation of
+/// every patch against geometric facts about the shape, not against this
+/// code. (Other versions of the data, or
 /// the other choice of which index is `s`, are reversed on some or all
 /// patches.)
 ///
