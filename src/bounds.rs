@@ -145,7 +145,7 @@ impl BoundingSphere {
         let d = DVec3::from(Vec3::from(direction));
         let f = o - self.center.as_dvec3();
         let a = d.length_squared();
-        if !(a > 0.0) {
+        if a.is_nan() || a <= 0.0 {
             return false;
         }
         let r = self.radius as f64;

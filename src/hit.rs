@@ -118,8 +118,8 @@ impl Scene {
             let [a, b, c] = tri.map(|i| tangents[i]);
             let t4 = a * w[0] as f32 + b * w[1] as f32 + c * w[2] as f32;
             let handedness = if t4.w < 0.0 { -1.0 } else { 1.0 } * det_sign;
-            let n = Vec3::from(normal_matrix * local_n);
-            let t = Vec3::from(m * t4.truncate());
+            let n = normal_matrix * local_n;
+            let t = m * t4.truncate();
             orthonormalize(n, t, handedness)
         });
         let world_point = inst.world_from_local.transform_point3(local_point);

@@ -1,1 +1,7 @@
-fn main() {}
+//! The `raypick` command: pick, cast and inspect scenes from a shell.
+
+mod cli;
+
+fn main() -> std::process::ExitCode {
+    cli::run()
+}

@@ -217,7 +217,7 @@ impl Scene {
         mut visit: impl FnMut(u32, ModelHit, &mut f32) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let (t_min, mut t_max) = (settings.t_min, settings.t_max);
-        if !ray.is_valid() || !(t_min <= t_max) {
+        if !ray.is_valid() || t_min.is_nan() || t_max.is_nan() || t_min > t_max {
             return ControlFlow::Continue(());
         }
         let top = self.top_level();

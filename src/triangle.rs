@@ -49,8 +49,8 @@ pub fn moller_trumbore(
     let inv_det = 1.0 / det;
     let s = origin - v0;
     let u = s.dot(p) * inv_det;
-    // Written negated so that NaN fails the test.
-    if !(u >= 0.0 && u <= 1.0) {
+    // `contains` is false for NaN, so NaN fails the test.
+    if !(0.0..=1.0).contains(&u) {
         return None;
     }
     let q = s.cross(e1);
@@ -59,7 +59,7 @@ pub fn moller_trumbore(
         return None;
     }
     let t = e2.dot(q) * inv_det;
-    if !(t >= t_min && t <= t_max) {
+    if !(t_min..=t_max).contains(&t) {
         return None;
     }
     Some(TriangleHit {
@@ -155,7 +155,7 @@ pub fn watertight(
     let t_scaled = u * (sz * a[kz]) + v * (sz * b[kz]) + w * (sz * c[kz]);
     let inv_det = 1.0 / det;
     let t = t_scaled * inv_det;
-    if !(t >= t_min && t <= t_max) {
+    if !(t_min..=t_max).contains(&t) {
         return None;
     }
     Some(TriangleHit {

@@ -1,0 +1,66 @@
+//! Command-line front end. Each subcommand is a small module; this one
+//! parses, dispatches and turns every error into one line and exit code 1
+//! (2 for bad arguments).
+
+mod args;
+mod cast;
+mod json;
+mod pick;
+mod scene_cmd;
+
+use std::io::Write;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Ray-cast picking and scene queries.
+#[derive(Parser)]
+#[command(name = "raypick", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Cast the ray through a pixel and print the hit.
+    Pick(pick::PickArgs),
+    /// Read world-space rays (`ox oy oz dx dy dz [t_min t_max]` per line) and
+    /// print one line per ray.
+    Cast(cast::CastArgs),
+    /// Print the scene's instances, sources, transforms, triangle counts and bounds.
+    Scene(scene_cmd::SceneArgs),
+}
+
+/// Runs the command line; never panics on bad input.
+pub fn run() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if e.use_stderr() => {
+            let message = e.to_string();
+            let first = message.lines().next().unwrap_or("invalid arguments");
+            eprintln!("raypick: {}", first.trim_start_matches("error: "));
+            return ExitCode::from(2);
+        }
+        Err(e) => {
+            // --help and --version.
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+    };
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let result = match cli.command {
+        Command::Pick(a) => pick::run(&a, &mut out),
+        Command::Cast(a) => cast::run(&a, &mut out),
+        Command::Scene(a) => scene_cmd::run(&a, &mut out),
+    };
+    let result = result.and_then(|()| out.flush().map_err(|e| e.to_string()));
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("raypick: {message}");
+            ExitCode::FAILURE
+        }
+    }
+}
