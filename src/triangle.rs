@@ -224,7 +224,13 @@ mod tests {
             let t = [0; 3].map(|_| Vec3A::new(next(), next(), next()));
             let o = Vec3A::new(next(), next(), next()) * 3.0;
             let target = t[0] * 0.3 + t[1] * 0.3 + t[2] * 0.4;
-            let [mt, wt] = both(o, target - o, t);
+            let d = target - o;
+            // Well-conditioned only: the ray at least ~6° off the plane.
+            let n = (t[1] - t[0]).cross(t[2] - t[0]);
+            if n.dot(d).abs() < 0.1 * n.length() * d.length() {
+                continue;
+            }
+            let [mt, wt] = both(o, d, t);
             if let (Some(a), Some(b)) = (mt, wt) {
                 assert_eq!(a.front_face, b.front_face);
                 assert!(
@@ -234,7 +240,7 @@ mod tests {
                 checked += 1;
             }
         }
-        assert!(checked > 15000, "{checked}");
+        assert!(checked > 10000, "{checked}");
     }
 
     #[test]
@@ -282,6 +288,19 @@ mod tests {
         assert!(watertight(&ShearedRay::new(o, -Vec3A::Z), tri(), 1.01, 9.0).is_none());
     }
 
+    /// f64 Möller–Trumbore on f32 inputs, edges inclusive.
+    fn hits_f64(o: Vec3A, d: Vec3A, t: [Vec3A; 3]) -> bool {
+        let [o, d] = [o, d].map(|v| glam::DVec3::from(glam::Vec3::from(v)));
+        let [v0, v1, v2] = t.map(|v| glam::DVec3::from(glam::Vec3::from(v)));
+        let (e1, e2) = (v1 - v0, v2 - v0);
+        let p = d.cross(e2);
+        let det = e1.dot(p);
+        let s = o - v0;
+        let q = s.cross(e1);
+        let (u, v) = (s.dot(p) / det, d.dot(q) / det);
+        det != 0.0 && u >= 0.0 && v >= 0.0 && u + v <= 1.0 && e2.dot(q) / det >= 0.0
+    }
+
     #[test]
     fn watertight_never_leaks_on_a_shared_edge_where_mt_can() {
         // Oracle: a ray aimed at a point of the shared edge must hit one of
@@ -293,7 +312,7 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             (s >> 40) as f32 / (1u64 << 24) as f32
         };
-        let (mut mt_leaks, n) = (0, 20000);
+        let (mut mt_leaks, mut checked, n) = (0, 0, 20000);
         for _ in 0..n {
             let base = Vec3A::new(next(), next(), next()) * 1e3;
             let a = base + Vec3A::new(next(), next(), next());
@@ -301,9 +320,24 @@ mod tests {
             let c = base + Vec3A::new(next(), next(), next()) + Vec3A::X;
             let d = base + Vec3A::new(next(), next(), next()) - Vec3A::X;
             let (t1, t2) = ([a, b, c], [b, a, d]);
-            let on_edge = a + (b - a) * next();
+            // Away from the ends: near a vertex, two triangles do not cover the
+            // neighbourhood (a closed mesh's other triangles would).
+            let on_edge = a + (b - a) * (0.05 + 0.9 * next());
             let o = on_edge + Vec3A::new(next() - 0.5, next() - 0.5, 1.0 + next()) * 4.0;
             let dir = on_edge - o;
+            // Oracle, in f64 on the same f32 inputs: the ray truly passes
+            // through the pair, and seen from `o` the pair does not fold over
+            // the edge (c and d on opposite sides of the plane through `o` and
+            // the edge, as on a closed surface; at a fold the edge is a
+            // silhouette and a grazing miss is right).
+            let [a64, b64, c64, d64, o64] =
+                [a, b, c, d, o].map(|v| glam::DVec3::from(glam::Vec3::from(v)));
+            let side = (b64 - a64).cross(o64 - a64);
+            let folded = side.dot(c64 - a64).signum() == side.dot(d64 - a64).signum();
+            if folded || !(hits_f64(o, dir, t1) || hits_f64(o, dir, t2)) {
+                continue;
+            }
+            checked += 1;
             let sr = ShearedRay::new(o, dir);
             let w =
                 watertight(&sr, t1, 0.0, f32::INFINITY).or(watertight(&sr, t2, 0.0, f32::INFINITY));
@@ -317,6 +351,7 @@ mod tests {
             ));
             mt_leaks += m.is_none() as usize;
         }
-        eprintln!("shared-edge leaks: Möller–Trumbore {mt_leaks} of {n}, watertight 0");
+        assert!(checked > n / 2, "{checked}");
+        eprintln!("shared-edge leaks: Möller–Trumbore {mt_leaks} of {checked}, watertight 0");
     }
 }
