@@ -1,5 +1,35 @@
 //! raypick: ray-cast picking and scene queries.
+//!
+//! A [`Scene`] holds shared [`Model`]s (a [`Mesh`] with its BVH and bounding
+//! sphere) and their instances (a transform, its inverse, a mask, an id).
+//! [`Scene::cast_ray`] returns the closest [`Hit`]: instance, triangle,
+//! barycentrics, the exact world point and the surface frame;
+//! [`Scene::intersects`] and [`Scene::cast_ray_all`] answer any-hit and
+//! all-hits. [`Camera::ray_through_pixel`] gives the ray under the mouse.
+//!
+//! ```
+//! use raypick::{default_scene, Camera, Projection, RayCastSettings};
+//! use glam::Vec3;
+//!
+//! let scene = default_scene(); // three Utah teapots
+//! let camera = Camera::look_at(Vec3::new(0.0, 2.0, 12.0), Vec3::new(0.0, 0.7, 0.0), Vec3::Y,
+//!     Projection::Perspective { fov_y: 0.8 })?;
+//! let ray = camera.ray_through_pixel(400.0, 300.0, 800, 600);
+//! let hit = scene.cast_ray(&ray, &RayCastSettings::default()).expect("the middle teapot");
+//! assert_eq!(hit.instance.0, 1);
+//! let frame = hit.frame.expect("the teapot has normals and tangents");
+//! assert!((frame.normal.dot(frame.tangent)).abs() < 1e-5);
+//! # Ok::<(), raypick::CameraError>(())
+//! ```
+//!
+//! Conventions (spaces, `t`, barycentrics, handedness) are stated on each
+//! type; README.md and ARCHITECTURE.md give the reasons.
 #![warn(missing_docs)]
+
+/// The README's code blocks, compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
 
 mod bounds;
 mod bvh;
@@ -12,6 +42,7 @@ mod query;
 mod scene;
 mod teapot;
 mod triangle;
+pub mod workload;
 
 pub use bounds::{Aabb, BoundingSphere};
 pub use bvh::BvhPreset;
