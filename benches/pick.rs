@@ -20,8 +20,8 @@ fn pick(c: &mut Criterion) {
     let mut group = c.benchmark_group("pick");
     group.sample_size(30);
     for (instances, triangles) in LADDER {
-        let (scene, camera) = grid_scene(instances, triangles, 1);
-        let rays = camera_rays(&camera, 4096, 2);
+        let w = grid_scene(instances, triangles, 1);
+        let (scene, rays) = (&w.scene, camera_rays(&w.scene, &w.camera, 4096, 2));
         for kernel in [Kernel::Watertight, Kernel::MollerTrumbore] {
             let settings = RayCastSettings::default().with_kernel(kernel);
             let id = BenchmarkId::new(format!("{kernel:?}"), format!("{instances}x{triangles}"));

@@ -2,6 +2,8 @@
 //! shared by `raypick bench` and the criterion benches so both measure the
 //! same thing.
 
+use std::time::{Duration, Instant};
+
 use glam::{Affine3A, Quat, Vec3};
 
 use crate::camera::{Camera, Projection};
@@ -19,13 +21,29 @@ pub fn teapot_subdivisions_for(triangles: usize) -> usize {
         .unwrap_or(1)
 }
 
+/// A benchmark scene with its camera and how long its BVHs took to build.
+pub struct Workload {
+    /// The scene (top level already built).
+    pub scene: Scene,
+    /// A camera framing it.
+    pub camera: Camera,
+    /// Time to build the one model's BVH.
+    pub model_build: Duration,
+    /// Time to build the top-level BVH over the instances.
+    pub top_build: Duration,
+}
+
 /// `instances` copies of one teapot model of about `triangles` triangles,
 /// on a square grid in the xz-plane (spacing 4, so neighbours do not
 /// overlap), each turned by a seeded pseudo-random rotation, with a camera
 /// framing the grid from above at an angle.
-pub fn grid_scene(instances: usize, triangles: usize, seed: u64) -> (Scene, Camera) {
+pub fn grid_scene(instances: usize, triangles: usize, seed: u64) -> Workload {
     let mut scene = Scene::new();
-    let model = scene.add_model(Model::new(teapot_mesh(teapot_subdivisions_for(triangles))));
+    let mesh = teapot_mesh(teapot_subdivisions_for(triangles));
+    let start = Instant::now();
+    let model = Model::new(mesh);
+    let model_build = start.elapsed();
+    let model = scene.add_model(model);
     let side = (instances as f64).sqrt().ceil().max(1.0) as usize;
     let mut state = seed;
     for i in 0..instances {
@@ -45,16 +63,42 @@ pub fn grid_scene(instances: usize, triangles: usize, seed: u64) -> (Scene, Came
     let eye = center + Vec3::new(0.0, extent * 0.8 + 3.0, extent * 0.9 + 6.0);
     let camera = Camera::look_at(eye, center, Vec3::Y, Projection::Perspective { fov_y: 0.8 })
         .expect("the framing camera is valid");
+    let start = Instant::now();
     scene.commit();
-    (scene, camera)
+    Workload {
+        scene,
+        camera,
+        model_build,
+        top_build: start.elapsed(),
+    }
 }
 
-/// `n` rays through seeded pseudo-random pixels of a 1920×1080 image.
-pub fn camera_rays(camera: &Camera, n: usize, seed: u64) -> Vec<Ray> {
+/// `n` rays from the camera's eye, each aimed at a seeded pseudo-random
+/// point of a random triangle of a random live instance: the picks an editor
+/// makes on objects (every ray is meant to hit; occluders may win first).
+pub fn camera_rays(scene: &Scene, camera: &Camera, n: usize, seed: u64) -> Vec<Ray> {
     let mut state = seed ^ 0x5eed;
+    let instances: Vec<_> = scene.instances().collect();
+    let eye = camera.eye();
     (0..n)
-        .map(|_| camera.ray_through_pixel(unit(&mut state) * 1920.0, unit(&mut state) * 1080.0, 1920, 1080))
+        .filter_map(|_| {
+            let (_, inst) = instances.get(index(&mut state, instances.len()))?;
+            let mesh = scene.model(inst.model)?.mesh();
+            let [a, b, c] = mesh.triangle_positions(index(&mut state, mesh.triangles().len()));
+            let (mut u, mut v) = (unit(&mut state), unit(&mut state));
+            if u + v > 1.0 {
+                (u, v) = (1.0 - u, 1.0 - v);
+            }
+            let target = inst
+                .world_from_local
+                .transform_point3(a + (b - a) * u + (c - a) * v);
+            Some(Ray::new(eye, (target - eye).normalize()))
+        })
         .collect()
+}
+
+fn index(state: &mut u64, len: usize) -> usize {
+    ((unit(state) * len as f32) as usize).min(len.saturating_sub(1))
 }
 
 /// splitmix64 → uniform in `[0, 1)`.

@@ -3,6 +3,7 @@
 //! (2 for bad arguments).
 
 mod args;
+mod bench;
 mod cast;
 mod json;
 mod pick;
@@ -30,6 +31,8 @@ enum Command {
     Cast(cast::CastArgs),
     /// Print the scene's instances, sources, transforms, triangle counts and bounds.
     Scene(scene_cmd::SceneArgs),
+    /// Measure every method on the scene ladder; write docs/bench.md and docs/bench.svg.
+    Bench(bench::BenchArgs),
 }
 
 /// Runs the command line; never panics on bad input.
@@ -54,6 +57,7 @@ pub fn run() -> ExitCode {
         Command::Pick(a) => pick::run(&a, &mut out),
         Command::Cast(a) => cast::run(&a, &mut out),
         Command::Scene(a) => scene_cmd::run(&a, &mut out),
+        Command::Bench(a) => bench::run(&a, &mut out),
     };
     let result = result.and_then(|()| out.flush().map_err(|e| e.to_string()));
     match result {

@@ -1,0 +1,291 @@
+//! `raypick bench`: every method on the same rays, side by side in one
+//! process, over the scene ladder. Times are medians and p99 of single
+//! picks after a warm-up; ratios are against raypick in the same run.
+
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+use clap::Args;
+use raypick::workload::{camera_rays, grid_scene, Workload};
+use raypick::{Kernel, Ray, RayCastSettings};
+use serde::Serialize;
+
+/// `raypick bench` arguments.
+#[derive(Args)]
+pub struct BenchArgs {
+    /// A reduced ladder and fewer picks: under a minute.
+    #[arg(long)]
+    quick: bool,
+    /// One JSON object per (rung, method) instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Where the table (bench.md) and the chart (bench.svg) go.
+    #[arg(long, default_value = "docs")]
+    out_dir: std::path::PathBuf,
+}
+
+/// One measured (rung, method).
+#[derive(Serialize, Clone)]
+struct Row {
+    instances: usize,
+    triangles: usize,
+    method: &'static str,
+    median_ns: f64,
+    p99_ns: f64,
+    build_ms: f64,
+    bytes_per_triangle: f64,
+    picks: usize,
+}
+
+const FULL: [(usize, usize); 6] = [
+    (1, 1_000),
+    (1, 100_000),
+    (1, 1_000_000),
+    (100, 10_000),
+    (10_000, 10_000),
+    (100_000, 1_000),
+];
+const QUICK: [(usize, usize); 4] = [(1, 1_000), (1, 100_000), (100, 10_000), (10_000, 1_000)];
+
+/// A method under test: a name and a pick.
+struct Method<'a> {
+    name: &'static str,
+    pick: Box<dyn Fn(&Ray) -> bool + 'a>,
+    build_ms: f64,
+    bytes_per_triangle: f64,
+    /// Cost grows with the scene (view space): measure fewer picks.
+    brute_force: bool,
+}
+
+/// Median and p99 of single-pick latencies over `rays` (after a warm-up),
+/// stopping early once `budget_s` is spent.
+fn latency(
+    pick: &dyn Fn(&Ray) -> bool,
+    rays: &[Ray],
+    warmup: usize,
+    budget_s: f64,
+) -> (f64, f64, usize) {
+    for r in rays.iter().cycle().take(warmup) {
+        std::hint::black_box(pick(r));
+    }
+    let start = Instant::now();
+    let mut ns = Vec::with_capacity(rays.len());
+    for r in rays {
+        let t = Instant::now();
+        std::hint::black_box(pick(r));
+        ns.push(t.elapsed().as_nanos() as f64);
+        if start.elapsed().as_secs_f64() > budget_s && ns.len() >= 3 {
+            break;
+        }
+    }
+    ns.sort_by(f64::total_cmp);
+    let at = |q: f64| ns[((ns.len() - 1) as f64 * q).round() as usize];
+    (at(0.5), at(0.99), ns.len())
+}
+
+fn methods(w: &Workload) -> Vec<Method<'_>> {
+    let model = &w.scene.models()[0];
+    let tris = model.mesh().triangles().len() as f64;
+    let build_ms = (w.model_build + w.top_build).as_secs_f64() * 1e3;
+    let bytes = model.bvh_bytes() as f64 / tris;
+    let engine = |name, kernel| Method {
+        name,
+        pick: Box::new(move |r: &Ray| {
+            w.scene
+                .cast_ray(r, &RayCastSettings::default().with_kernel(kernel))
+                .is_some()
+        }),
+        build_ms,
+        bytes_per_triangle: bytes,
+        brute_force: false,
+    };
+    vec![
+        engine("raypick-mt", Kernel::MollerTrumbore),
+        engine("raypick-watertight", Kernel::Watertight),
+    ]
+}
+
+/// Runs `bench`.
+pub fn run(args: &BenchArgs, out: &mut impl Write) -> Result<(), String> {
+    let ladder: &[(usize, usize)] = if args.quick { &QUICK } else { &FULL };
+    let (picks, warmup) = if args.quick { (500, 100) } else { (3000, 500) };
+    let io = |e: std::io::Error| e.to_string();
+    let mut rows = Vec::new();
+    let mut throughput = Vec::new();
+    for &(instances, triangles) in ladder {
+        let w = grid_scene(instances, triangles, 1);
+        let rays = camera_rays(&w.scene, &w.camera, picks, 2);
+        let tris = w.scene.models()[0].mesh().triangles().len();
+        for m in methods(&w) {
+            let budget = if m.brute_force { 2.0 } else { 10.0 };
+            let (median_ns, p99_ns, n) = latency(
+                &*m.pick,
+                &rays,
+                if m.brute_force { 1 } else { warmup },
+                budget,
+            );
+            let row = Row {
+                instances,
+                triangles: tris,
+                method: m.name,
+                median_ns,
+                p99_ns,
+                build_ms: m.build_ms,
+                bytes_per_triangle: m.bytes_per_triangle,
+                picks: n,
+            };
+            if args.json {
+                writeln!(
+                    out,
+                    "{}",
+                    serde_json::to_string(&row).map_err(|e| e.to_string())?
+                )
+                .map_err(io)?;
+            }
+            rows.push(row);
+        }
+        throughput.push((instances, tris, batch_throughput(&w, &rays)));
+    }
+    let table = render_table(&rows, &throughput);
+    if !args.json {
+        write!(out, "{table}").map_err(io)?;
+    }
+    std::fs::create_dir_all(&args.out_dir)
+        .map_err(|e| format!("{}: {e}", args.out_dir.display()))?;
+    let md = args.out_dir.join("bench.md");
+    std::fs::write(&md, &table).map_err(|e| format!("{}: {e}", md.display()))?;
+    draw_chart(&rows, &args.out_dir.join("bench.svg"))
+}
+
+/// Rays per second casting every ray, one thread and all threads.
+fn batch_throughput(w: &Workload, rays: &[Ray]) -> (f64, f64, usize) {
+    let settings = RayCastSettings::default();
+    let cast = |rays: &[Ray]| {
+        for r in rays {
+            std::hint::black_box(w.scene.cast_ray(r, &settings));
+        }
+    };
+    // Enough repetitions for about 0.2 s on one thread, so thread start-up
+    // does not dominate the all-threads figure.
+    let start = Instant::now();
+    cast(rays);
+    let once = start.elapsed().as_secs_f64().max(1e-9);
+    let reps = ((0.2 / once).ceil() as usize).clamp(1, 1000);
+    let batch: Vec<Ray> = rays
+        .iter()
+        .copied()
+        .cycle()
+        .take(rays.len() * reps)
+        .collect();
+    let start = Instant::now();
+    cast(&batch);
+    let one = batch.len() as f64 / start.elapsed().as_secs_f64();
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let start = Instant::now();
+    std::thread::scope(|s| {
+        for chunk in batch.chunks(batch.len().div_ceil(threads)) {
+            s.spawn(move || cast(chunk));
+        }
+    });
+    let all = batch.len() as f64 / start.elapsed().as_secs_f64();
+    (one, all, threads)
+}
+
+fn render_table(rows: &[Row], throughput: &[(usize, usize, (f64, f64, usize))]) -> String {
+    let mut s = String::from(
+        "| instances | triangles/model | method | median ns | p99 ns | × raypick-watertight | build ms | BVH+tri bytes/tri |\n|---:|---:|---|---:|---:|---:|---:|---:|\n",
+    );
+    for r in rows {
+        let base = rows
+            .iter()
+            .find(|b| {
+                b.instances == r.instances
+                    && b.triangles == r.triangles
+                    && b.method == "raypick-watertight"
+            })
+            .map_or(f64::NAN, |b| b.median_ns);
+        s += &format!(
+            "| {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.1} | {:.1} |\n",
+            r.instances,
+            r.triangles,
+            r.method,
+            r.median_ns,
+            r.p99_ns,
+            r.median_ns / base,
+            r.build_ms,
+            r.bytes_per_triangle
+        );
+    }
+    s += "\n| instances | triangles/model | rays/s, 1 thread | rays/s, all threads | threads |\n|---:|---:|---:|---:|---:|\n";
+    for (i, t, (one, all, n)) in throughput {
+        s += &format!("| {i} | {t} | {one:.0} | {all:.0} | {n} |\n");
+    }
+    s
+}
+
+/// Latency against instanced triangles, log–log, one line per method.
+fn draw_chart(rows: &[Row], path: &Path) -> Result<(), String> {
+    use plotters::prelude::*;
+    let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let root = SVGBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let x = |r: &Row| (r.instances * r.triangles) as f64;
+    let (x_min, x_max) = rows
+        .iter()
+        .map(x)
+        .fold((f64::MAX, 0f64), |(a, b), v| (a.min(v), b.max(v)));
+    let (y_min, y_max) = rows
+        .iter()
+        .map(|r| r.median_ns)
+        .fold((f64::MAX, 0f64), |(a, b), v| (a.min(v), b.max(v)));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            "pick latency (median) vs instanced triangles",
+            ("sans-serif", 22),
+        )
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(
+            (x_min * 0.7..x_max * 1.4).log_scale(),
+            (y_min * 0.7..y_max * 1.4).log_scale(),
+        )
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("instances × triangles per model")
+        .y_desc("ns per pick")
+        .draw()
+        .map_err(|e| err(&e))?;
+    let mut names: Vec<&str> = rows.iter().map(|r| r.method).collect();
+    names.dedup();
+    names.sort();
+    names.dedup();
+    for (i, name) in names.iter().enumerate() {
+        let color = Palette99::pick(i).to_rgba();
+        let mut pts: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| r.method == *name)
+            .map(|r| (x(r), r.median_ns))
+            .collect();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        chart
+            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+            .map_err(|e| err(&e))?
+            .label(*name)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+        chart
+            .draw_series(pts.iter().map(|p| Circle::new(*p, 4, color.filled())))
+            .map_err(|e| err(&e))?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))
+}
