@@ -10,6 +10,7 @@
 //! is still opened, so equal-`t` hits can be ordered by id), and its slab
 //! test is pbrt's conservative one.
 
+use std::mem::MaybeUninit;
 use std::ops::ControlFlow;
 
 use glam::{BVec3A, Vec3A};
@@ -147,13 +148,15 @@ pub(crate) fn traverse(
     if ray.entry(root.aabb(), t_min, *t_max).is_none() {
         return ControlFlow::Continue(());
     }
+    // The stack holds at most one entry per level. Left uninitialised: zeroing
+    // 512 bytes cost more than a box test per traversal (callgrind).
     const INLINE: usize = 64;
-    let mut inline = [(0u32, 0f32); INLINE];
+    let mut inline = [const { MaybeUninit::<(u32, f32)>::uninit() }; INLINE];
     let mut heap = Vec::new();
-    let stack: &mut [(u32, f32)] = if depth <= INLINE {
+    let stack: &mut [MaybeUninit<(u32, f32)>] = if depth <= INLINE {
         &mut inline
     } else {
-        heap.resize(depth, (0, 0.0));
+        heap.resize(depth, MaybeUninit::uninit());
         &mut heap
     };
     let mut len = 0;
@@ -171,7 +174,7 @@ pub(crate) fn traverse(
             match (tl, tr) {
                 (Some(a), Some(b)) => {
                     let (near, far, t_far) = if a <= b { (l, r, b) } else { (r, l, a) };
-                    stack[len] = (far, t_far);
+                    stack[len].write((far, t_far));
                     len += 1;
                     current = near;
                     continue;
@@ -193,7 +196,8 @@ pub(crate) fn traverse(
                 return ControlFlow::Continue(());
             }
             len -= 1;
-            let (next, entry) = stack[len];
+            // SAFETY: entries below `len` were written by the push above.
+            let (next, entry) = unsafe { stack[len].assume_init() };
             if entry <= *t_max {
                 current = next;
                 break;

@@ -7,7 +7,7 @@
 //! `t ∈ [t_min, t_max]` inclusive, and no absolute epsilon anywhere (a fixed
 //! determinant epsilon rejects every triangle of a small mesh, FACTS.md).
 
-use glam::{DVec2, Vec3A};
+use glam::{DVec2, Mat3A, Vec3A};
 
 /// The small record traversal carries; the full surface record is built once
 /// for the winner only.
@@ -76,12 +76,16 @@ pub fn moller_trumbore(
 #[derive(Clone, Copy, Debug)]
 pub struct ShearedRay {
     origin: Vec3A,
-    /// Axis indices: `kz` is the dominant axis of the direction; `kx`, `ky`
-    /// follow it cyclically, swapped when `direction[kz] < 0` so that the
-    /// permutation plus shear preserves winding.
-    k: [usize; 3],
-    /// Shear `(Sx, Sy, Sz)` = `(dx/dz, dy/dz, 1/dz)` in permuted axes.
-    shear: [f32; 3],
+    /// Permutation and shear as one matrix: with `kz` the dominant axis of
+    /// the direction and `kx`, `ky` following it cyclically (swapped when
+    /// `direction[kz] < 0`, so winding is preserved), it maps `p − origin` to
+    /// `(p[kx] − Sx·p[kz], p[ky] − Sy·p[kz], Sz·p[kz])` with
+    /// `(Sx, Sy, Sz) = (d[kx]/d[kz], d[ky]/d[kz], 1/d[kz])`: the direction
+    /// becomes `(0, 0, 1)`. Its columns hold only 0, 1, −Sx, −Sy and Sz, so
+    /// the product rounds exactly like the paper's per-component formula
+    /// (terms multiplied by 0 add exact zeros); every vertex is sheared the
+    /// same way in every triangle that uses it, which watertightness needs.
+    shear: Mat3A,
 }
 
 impl ShearedRay {
@@ -100,10 +104,13 @@ impl ShearedRay {
             std::mem::swap(&mut kx, &mut ky);
         }
         let dz = direction[kz];
+        let mut cols = [Vec3A::ZERO; 3];
+        cols[kx] = Vec3A::X;
+        cols[ky] = Vec3A::Y;
+        cols[kz] = Vec3A::new(-direction[kx] / dz, -direction[ky] / dz, 1.0 / dz);
         Self {
             origin,
-            k: [kx, ky, kz],
-            shear: [direction[kx] / dz, direction[ky] / dz, 1.0 / dz],
+            shear: Mat3A::from_cols(cols[0], cols[1], cols[2]),
         }
     }
 }
@@ -124,14 +131,10 @@ pub fn watertight(
     t_min: f32,
     t_max: f32,
 ) -> Option<TriangleHit> {
-    let [kx, ky, kz] = ray.k;
-    let [sx, sy, sz] = ray.shear;
-    let a = v0 - ray.origin;
-    let b = v1 - ray.origin;
-    let c = v2 - ray.origin;
-    let (ax, ay) = (a[kx] - sx * a[kz], a[ky] - sy * a[kz]);
-    let (bx, by) = (b[kx] - sx * b[kz], b[ky] - sy * b[kz]);
-    let (cx, cy) = (c[kx] - sx * c[kz], c[ky] - sy * c[kz]);
+    let a = ray.shear * (v0 - ray.origin);
+    let b = ray.shear * (v1 - ray.origin);
+    let c = ray.shear * (v2 - ray.origin);
+    let (ax, ay, bx, by, cx, cy) = (a.x, a.y, b.x, b.y, c.x, c.y);
     let mut u = cx * by - cy * bx;
     let mut v = ax * cy - ay * cx;
     let mut w = bx * ay - by * ax;
@@ -152,7 +155,7 @@ pub fn watertight(
     if det == 0.0 || !det.is_finite() {
         return None;
     }
-    let t_scaled = u * (sz * a[kz]) + v * (sz * b[kz]) + w * (sz * c[kz]);
+    let t_scaled = u * a.z + v * b.z + w * c.z;
     let inv_det = 1.0 / det;
     let t = t_scaled * inv_det;
     if !(t_min..=t_max).contains(&t) {
