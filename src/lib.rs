@@ -9,6 +9,7 @@ mod mesh;
 mod model;
 mod query;
 mod scene;
+mod trackball;
 mod triangle;
 
 pub use bounds::{Aabb, BoundingSphere};
@@ -19,4 +20,5 @@ pub use mesh::{Mesh, MeshError};
 pub use model::Model;
 pub use query::{Backfaces, Kernel, Ray, RayCastSettings};
 pub use scene::{Instance, InstanceId, ModelId, Scene, SceneError, Source};
+pub use trackball::{rotate_about_origin, Trackball, TrackballDrag};
 pub use triangle::{moller_trumbore, watertight, ShearedRay, TriangleHit};
