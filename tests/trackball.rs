@@ -154,9 +154,7 @@ fn rotation_by(formula: AxisFormula, tb: &Trackball, s: &Setup, from: Vec2, to: 
     let angle = v.length() * tb.radians_per_pixel();
     match formula {
         AxisFormula::Library => tb.rotation(from, to).expect("non-zero drag"),
-        AxisFormula::SeedInverseObjectRotation => {
-            Quat::from_axis_angle(s.r_w.inverse() * u, angle)
-        }
+        AxisFormula::SeedInverseObjectRotation => Quat::from_axis_angle(s.r_w.inverse() * u, angle),
         AxisFormula::Untransformed => Quat::from_axis_angle(u, angle),
     }
 }
@@ -353,7 +351,38 @@ fn collinear_drags_compose() {
         let composed = q12 * q01;
         let direct = tb.rotation(p0, p2).unwrap_or(Quat::IDENTITY);
         // q and −q are the same rotation.
-        assert!(composed.dot(direct).abs() > 1.0 - 1e-6, "{composed} vs {direct}");
+        assert!(
+            composed.dot(direct).abs() > 1.0 - 1e-6,
+            "{composed} vs {direct}"
+        );
+    }
+}
+
+/// A gesture through `TrackballDrag` equals the same drags chained through
+/// `Trackball::drag` (non-commuting directions, so the composition order
+/// matters: `R_total ← R' · R_total`).
+#[test]
+fn gesture_equals_chained_drags() {
+    let mut rng = Rng(9);
+    for _ in 0..500 {
+        let s = random_setup(&mut rng);
+        let m = general_transform(&mut rng, &s);
+        let tb = s.trackball();
+        let mut gesture = TrackballDrag::new(m);
+        let (mut chained, mut p) = (m, Vec2::new(300.0, 300.0));
+        let mut current = m;
+        for _ in 0..20 {
+            let q = p + random_drag(&mut rng, 5.0, 100.0);
+            chained = tb.drag(chained, p, q);
+            current = gesture.update(&tb, p, q);
+            p = q;
+        }
+        assert_eq!(current, gesture.world_from_local());
+        assert_eq!(gesture.start(), m);
+        assert!(
+            relative_difference(current, chained) < 1e-5,
+            "{current:?} vs {chained:?}"
+        );
     }
 }
 
@@ -392,11 +421,16 @@ fn a_million_drags_stay_orthonormal() {
     let (err, det) = orthonormality(gestures[0].world_from_local().matrix3.as_dmat3());
     println!("property 6, TrackballDrag, rigid mirrored start: |RᵀR − I| = {err:.2e}, det = {det}");
     assert!(err < 1e-5 && (det + 1.0).abs() < 1e-5, "{err} {det}");
-    assert_eq!(gestures[0].world_from_local().translation, rigid.translation);
+    assert_eq!(
+        gestures[0].world_from_local().translation,
+        rigid.translation
+    );
 
     let l = gestures[1].world_from_local().matrix3.as_dmat3();
     let (err, det) = orthonormality(l * general.matrix3.as_dmat3().inverse());
-    println!("property 6, TrackballDrag, sheared start, L·L₀⁻¹: |RᵀR − I| = {err:.2e}, det = {det}");
+    println!(
+        "property 6, TrackballDrag, sheared start, L·L₀⁻¹: |RᵀR − I| = {err:.2e}, det = {det}"
+    );
     assert!(err < 1e-5 && (det - 1.0).abs() < 1e-5, "{err} {det}");
     let q = gestures[1].rotation();
     assert!((q.length() - 1.0).abs() < 1e-6, "{}", q.length());
@@ -435,7 +469,10 @@ fn zero_and_nan_drags_change_nothing() {
         assert_eq!(scene.instance(id).expect("live").world_from_local, m);
     }
     // A NaN quaternion handed in directly is refused too.
-    assert_eq!(rotate_about_origin(m, Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0)), m);
+    assert_eq!(
+        rotate_about_origin(m, Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0)),
+        m
+    );
     let mut g = TrackballDrag::new(m);
     g.compose(Quat::from_xyzw(0.0, 0.0, 0.0, 0.0));
     assert_eq!(g.world_from_local(), m);
@@ -448,7 +485,9 @@ fn drag_instance_turns_the_instance_and_refuses_unknown_ids() {
     let tb = s.trackball();
     let mut scene = Scene::new();
     let model = scene.add_model(Model::new(icosphere(1, 1.0, Vec3::ZERO)));
-    let id = scene.add_instance(model, s.world_from_local).expect("valid");
+    let id = scene
+        .add_instance(model, s.world_from_local)
+        .expect("valid");
     let (a, b) = (Vec2::new(10.0, 10.0), Vec2::new(40.0, 25.0));
     let after = scene.drag_instance(id, &tb, a, b).expect("live");
     assert_eq!(after, tb.drag(s.world_from_local, a, b));
@@ -518,13 +557,22 @@ fn picking_follows_the_dragged_point() {
         let s = random_setup(&mut rng);
         let m = general_transform(&mut rng, &s);
         let far = s.origin.as_dvec3() - towards_camera(&s.camera) * (4.0 * s.size as f64);
-        let back = Affine3A::from_scale_rotation_translation(Vec3::splat(3.0 * s.size), Quat::IDENTITY, far.as_vec3());
+        let back = Affine3A::from_scale_rotation_translation(
+            Vec3::splat(3.0 * s.size),
+            Quat::IDENTITY,
+            far.as_vec3(),
+        );
         scene.set_transform(target, m).expect("valid");
         scene.set_transform(behind, back).expect("valid");
 
-        let centre = s.camera.project(s.origin, s.width, s.height).expect("in front");
+        let centre = s
+            .camera
+            .project(s.origin, s.width, s.height)
+            .expect("in front");
         let pixel = centre + random_drag(&mut rng, 0.0, 30.0);
-        let ray = s.camera.ray_through_pixel(pixel.x, pixel.y, s.width, s.height);
+        let ray = s
+            .camera
+            .ray_through_pixel(pixel.x, pixel.y, s.width, s.height);
         let Some(hit) = scene.cast_ray(&ray, &settings) else {
             continue;
         };
@@ -535,7 +583,9 @@ fn picking_follows_the_dragged_point() {
         }
         tested += 1;
         let (from, to) = (pixel, pixel + random_drag(&mut rng, 1.0, 15.0));
-        let after = scene.drag_instance(target, &s.trackball(), from, to).expect("live");
+        let after = scene
+            .drag_instance(target, &s.trackball(), from, to)
+            .expect("live");
         let moved_point = to_f64(after).transform_point3(hit.local_point.as_dvec3());
         let at = s
             .camera
@@ -555,8 +605,14 @@ fn picking_follows_the_dragged_point() {
         // of the projected pixel and of the ray: a few 1e-6 world units;
         // relative to the object (size ≥ 0.4) 1e-4 leaves a wide margin yet
         // is far below a triangle (edge ≈ 0.08 · size).
-        assert!(off < 1e-4 * s.size as f64, "new hit {off} off the moved triangle");
-        assert!(to_point < 1e-4 * s.size as f64, "new hit {to_point} from the moved point");
+        assert!(
+            off < 1e-4 * s.size as f64,
+            "new hit {off} off the moved triangle"
+        );
+        assert!(
+            to_point < 1e-4 * s.size as f64,
+            "new hit {to_point} from the moved point"
+        );
         if hit2.triangle == hit.triangle {
             same_triangle += 1;
         }
