@@ -551,9 +551,12 @@ fn picking_follows_the_dragged_point() {
     let behind = scene
         .add_instance(model, Affine3A::IDENTITY)
         .expect("valid");
+    let mesh = scene.model(model).expect("model").mesh().clone();
     let settings = RayCastSettings::default();
-    let (mut tested, mut same_triangle, mut worst) = (0, 0, 0f64);
-    while tested < 1_000 {
+    let (mut tested, mut hidden, mut worst) = (0, 0, 0f64);
+    // [interior picks, edge/vertex picks]: (tested, re-picked on the same triangle)
+    let mut same_triangle = [(0, 0); 2];
+    while tested < 2_000 {
         let s = random_setup(&mut rng);
         let m = general_transform(&mut rng, &s);
         let far = s.origin.as_dvec3() - towards_camera(&s.camera) * (4.0 * s.size as f64);
@@ -569,7 +572,19 @@ fn picking_follows_the_dragged_point() {
             .camera
             .project(s.origin, s.width, s.height)
             .expect("in front");
-        let pixel = centre + random_drag(&mut rng, 0.0, 30.0);
+        // Every other pick aims at a vertex or an edge midpoint of a random
+        // triangle, where the re-pick may land on a neighbour.
+        let on_edge = tested % 2 == 1;
+        let pixel = if on_edge {
+            let [a, b, _] = mesh.triangle_positions(rng.below(mesh.triangles().len()));
+            let aim = if rng.f32() < 0.5 { a } else { (a + b) * 0.5 };
+            match s.camera.project(m.transform_point3(aim), s.width, s.height) {
+                Some(pixel) => pixel,
+                None => continue,
+            }
+        } else {
+            centre + random_drag(&mut rng, 0.0, 30.0)
+        };
         let ray = s
             .camera
             .ray_through_pixel(pixel.x, pixel.y, s.width, s.height);
@@ -581,17 +596,48 @@ fn picking_follows_the_dragged_point() {
         if hit.instance != target || hit.geometric_normal.dot(ray.direction).abs() < 0.3 {
             continue;
         }
-        tested += 1;
+        let edge_distance = hit.u.min(hit.v).min(1.0 - hit.u - hit.v);
+        if on_edge && edge_distance > 1e-4 {
+            continue; // the aimed point was hidden: this hit is elsewhere
+        }
         let (from, to) = (pixel, pixel + random_drag(&mut rng, 1.0, 15.0));
         let after = scene
             .drag_instance(target, &s.trackball(), from, to)
             .expect("live");
         let moved_point = to_f64(after).transform_point3(hit.local_point.as_dvec3());
-        let at = s
-            .camera
-            .project(moved_point.as_vec3(), s.width, s.height)
-            .expect("in front");
+        let Some(at) = s.camera.project(moved_point.as_vec3(), s.width, s.height) else {
+            continue;
+        };
         let ray2 = s.camera.ray_through_pixel(at.x, at.y, s.width, s.height);
+        // f32 rounding of the world point (coordinates up to ~50: ulp 4e-6),
+        // of the projected pixel and of the ray: a few 1e-6 world units;
+        // relative to the object (size ≥ 0.4) 1e-4 leaves a wide margin yet
+        // is far below a triangle (edges ≥ 0.005 · size: radius 0.5 · size
+        // times scales ≥ 0.2, icosphere(3) edges ≈ 0.05 of the radius).
+        let tol = 1e-4 * s.size as f64;
+        // Only a moved point that is still visible can be re-picked. The
+        // f64 brute-force oracle decides: its first hit along the new ray
+        // must be on the target at the moved point. (A point near the
+        // silhouette of a strongly squashed instance can turn out of view
+        // or behind the instance's own front.)
+        let oracle = common::oracle_all(&scene, &ray2, &settings, |_| true);
+        let visible = oracle.first().is_some_and(|first| {
+            let p = ray2.origin.as_dvec3() + ray2.direction.as_dvec3() * first.t;
+            // Grazing: the ray enters and leaves the target at the same
+            // point (a front and a back face at the same t), e.g. at a
+            // vertex that the turn brought onto the silhouette.
+            let grazing = oracle.iter().any(|h| {
+                h.instance == target
+                    && h.front_face != first.front_face
+                    && (h.t - first.t).abs() < tol
+            });
+            first.instance == target && (p - moved_point).length() < tol && !grazing
+        });
+        if !visible {
+            hidden += 1;
+            continue;
+        }
+        tested += 1;
         let hit2 = scene
             .cast_ray(&ray2, &settings)
             .unwrap_or_else(|| panic!("lost the object at {at}"));
@@ -601,25 +647,25 @@ fn picking_follows_the_dragged_point() {
         let off = (closest_on_triangle(p2, moved_triangle) - p2).length();
         let to_point = (p2 - moved_point).length();
         worst = worst.max(off.max(to_point) / s.size as f64);
-        // f32 rounding of the world point (coordinates up to ~50: ulp 4e-6),
-        // of the projected pixel and of the ray: a few 1e-6 world units;
-        // relative to the object (size ≥ 0.4) 1e-4 leaves a wide margin yet
-        // is far below a triangle (edge ≈ 0.08 · size).
-        assert!(
-            off < 1e-4 * s.size as f64,
-            "new hit {off} off the moved triangle"
-        );
-        assert!(
-            to_point < 1e-4 * s.size as f64,
-            "new hit {to_point} from the moved point"
-        );
+        assert!(off < tol, "new hit {off} off the moved triangle");
+        assert!(to_point < tol, "new hit {to_point} from the moved point");
+        let class = &mut same_triangle[on_edge as usize];
+        class.0 += 1;
         if hit2.triangle == hit.triangle {
-            same_triangle += 1;
+            class.1 += 1;
         }
     }
+    let [(interior, interior_same), (edge, edge_same)] = same_triangle;
     println!(
-        "property 8: {same_triangle} of {tested} re-picks on the same triangle \
-         (the rest on a shared edge); worst distance / size {worst:.2e}"
+        "property 8: interior picks {interior_same} of {interior} re-picked on the same triangle, \
+         edge/vertex picks {edge_same} of {edge} (the rest on a neighbour across the shared \
+         edge or vertex); {hidden} moved points hidden (skipped); worst distance / size {worst:.2e}"
     );
-    assert!(same_triangle > tested * 9 / 10);
+    assert!(interior_same > interior * 9 / 10);
+    assert!(
+        hidden < tested / 10,
+        "{hidden} hidden: the test would say little"
+    );
+    // The edge picks exercise the neighbour case: some must land across.
+    assert!(edge_same < edge, "no edge pick tested the neighbour case");
 }
