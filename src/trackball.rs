@@ -65,6 +65,10 @@ impl Trackball {
     /// [`Camera::ray_through_pixel`]): about the world axis `R_vᵀ · u`,
     /// `u = (−v_y, v_x, 0)`, by `|v| · radians_per_pixel`.
     ///
+    /// The axis is the world direction of the view vector `u`: the linear
+    /// part of [`Camera::world_from_view`] applied to `u`, normalised (for a
+    /// rigid pose that is `R_vᵀ · u` exactly).
+    ///
     /// `None` when there is nothing to turn: a zero-length drag, a drag or
     /// sensitivity that is not finite, or a zero or non-finite angle. Never
     /// a NaN quaternion.
