@@ -41,6 +41,7 @@ mod model;
 mod query;
 mod scene;
 mod teapot;
+mod trackball;
 mod triangle;
 pub mod workload;
 
@@ -54,4 +55,5 @@ pub use model::Model;
 pub use query::{Backfaces, Kernel, Ray, RayCastSettings};
 pub use scene::{Instance, InstanceId, ModelId, Scene, SceneError, Source};
 pub use teapot::{eval_patch, tessellate_teapot, TeapotMesh};
+pub use trackball::{rotate_about_origin, Trackball, TrackballDrag};
 pub use triangle::{moller_trumbore, watertight, ShearedRay, TriangleHit};
