@@ -2,8 +2,12 @@
 #![warn(missing_docs)]
 
 mod surfaces;
+mod tangent;
+mod tangent_accuracy;
 
 pub use surfaces::{
     collapsed_uv_strip, jittered_torus, mirrored_uv_torus, torus, torus_sheared_uv, uv_sphere,
     Surface, SurfaceMesh, SurfacePoint,
 };
+pub use tangent::{generate_tangents, orthonormal_frame, tangent_from_frame, TangentMethod};
+pub use tangent_accuracy::{tangent_accuracy, TangentAccuracy, TangentErrorStats};
