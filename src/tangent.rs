@@ -81,7 +81,7 @@ pub enum TangentMethod {
     /// of the incident triangles (dominant UV side only), Gram–Schmidt
     /// against the vertex normal, `w = sign(dot(cross(n, s), t))`.
     ///
-    /// Cost: one pass over triangles, one over vertices (15–70× cheaper than
+    /// Cost: one pass over triangles, one over vertices (9–70× cheaper than
     /// MikkTSpace). Converges to `∂P/∂u` under refinement: second order on
     /// regular grids, first order on irregular ones.
     /// Fails: a triangle with zero UV area has no solution (here: skipped);
@@ -114,7 +114,7 @@ pub enum TangentMethod {
     /// glTF 2.0 names for generating missing tangents): angle-weighted, splits
     /// vertices by handedness internally.
     ///
-    /// Cost: 15–70× Lengyel, growing with the mesh size (about 5 µs per
+    /// Cost: 9–70× Lengyel, growing with the mesh size (about 5 µs per
     /// triangle at 16k triangles).
     /// This is the default because glTF 2.0 says implementations SHOULD
     /// generate missing tangents with it, so normal maps baked by tools match.
