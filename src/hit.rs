@@ -4,6 +4,7 @@ use glam::{Vec2, Vec3};
 
 use crate::model::ModelHit;
 use crate::scene::{Instance, InstanceId, ModelId, Scene};
+use crate::tangent::orthonormal_frame;
 
 /// An orthonormal shading frame at a hit, in world space.
 ///
@@ -63,24 +64,10 @@ pub struct Hit {
     pub front_face: bool,
     /// Interpolated texture coordinates, when the mesh has them.
     pub uv: Option<Vec2>,
-    /// Interpolated shading frame, when the mesh has normals or UVs and
-    /// tangents (supplied or generated).
+    /// Interpolated shading frame, when the mesh has tangents, supplied or
+    /// generated from its UVs (on first need, cached in the model; see
+    /// [`crate::Model::tangents`]).
     pub frame: Option<TangentFrame>,
-}
-
-/// Orthonormal frame from an interpolated normal and tangent. Gram–Schmidt;
-/// when the tangent is (nearly) parallel to the normal or zero, any
-/// orthonormal pair around the normal. Never NaN for a non-zero normal.
-pub(crate) fn orthonormalize(normal: Vec3, tangent: Vec3, handedness: f32) -> TangentFrame {
-    let n = normal.normalize_or(Vec3::Z);
-    let t = (tangent - n * n.dot(tangent)).try_normalize();
-    let t = t.unwrap_or_else(|| n.any_orthonormal_pair().0);
-    TangentFrame {
-        normal: n,
-        tangent: t,
-        bitangent: handedness * n.cross(t),
-        handedness,
-    }
 }
 
 impl Scene {
@@ -109,7 +96,7 @@ impl Scene {
             let [a, b, c] = tri.map(|i| uvs[i]);
             a * w[0] as f32 + b * w[1] as f32 + c * w[2] as f32
         });
-        let frame = mesh.tangents().map(|tangents| {
+        let frame = model.tangents().map(|tangents| {
             let local_n = mesh
                 .normals()
                 .map(|ns| mix3(tri.map(|i| ns[i])))
@@ -117,10 +104,16 @@ impl Scene {
                 .unwrap_or(local_ng.normalize_or_zero().as_vec3());
             let [a, b, c] = tri.map(|i| tangents[i]);
             let t4 = a * w[0] as f32 + b * w[1] as f32 + c * w[2] as f32;
-            let handedness = if t4.w < 0.0 { -1.0 } else { 1.0 } * det_sign;
+            let handedness = det_sign * if t4.w < 0.0 { -1.0 } else { 1.0 };
             let n = normal_matrix * local_n;
             let t = m * t4.truncate();
-            orthonormalize(n, t, handedness)
+            let (normal, tangent, bitangent) = orthonormal_frame(n, t, handedness);
+            TangentFrame {
+                normal,
+                tangent,
+                bitangent,
+                handedness,
+            }
         });
         let world_point = inst.world_from_local.transform_point3(local_point);
         Hit {

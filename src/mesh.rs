@@ -3,6 +3,8 @@
 use glam::{Vec2, Vec3, Vec4};
 use thiserror::Error;
 
+use crate::tangent::{generate_tangents, TangentMethod};
+
 /// A triangle mesh in its own model space.
 ///
 /// Positions are model-space points. Triangles index `positions` and are
@@ -65,6 +67,9 @@ pub enum MeshError {
         /// Number given.
         found: usize,
     },
+    /// An operation needs an attribute the mesh does not have.
+    #[error("mesh has no {0}")]
+    MissingAttribute(&'static str),
     /// An attribute value has a NaN or infinite component.
     #[error("{attribute}[{vertex}] is not finite")]
     NonFiniteAttribute {
@@ -169,6 +174,52 @@ impl Mesh {
             Some(vertex) => Err(MeshError::NonFiniteAttribute { attribute, vertex }),
             None => Ok(()),
         }
+    }
+
+    /// Fills the tangents from the UVs with `method` (glTF convention
+    /// `(t.xyz, w)`, bitangent `w·cross(n, t)` along `+∂P/∂v` of the UVs as
+    /// stored). Uses the vertex normals, or area-weighted face normals when the
+    /// mesh has none. Error: [`MeshError::MissingAttribute`] without UVs.
+    pub fn with_generated_tangents(self, method: TangentMethod) -> Result<Self, MeshError> {
+        let tangents = self
+            .generate_tangents(method)
+            .ok_or(MeshError::MissingAttribute("uvs"))?;
+        self.with_tangents(tangents)
+    }
+
+    /// Tangents generated from the UVs with `method` (see
+    /// [`Mesh::with_generated_tangents`]); `None` without UVs.
+    pub fn generate_tangents(&self, method: TangentMethod) -> Option<Vec<Vec4>> {
+        let uvs = self.uvs.as_deref()?;
+        let computed;
+        let normals = match self.normals.as_deref() {
+            Some(n) => n,
+            None => {
+                computed = self.area_weighted_normals();
+                &computed
+            }
+        };
+        Some(generate_tangents(
+            method,
+            &self.positions,
+            normals,
+            uvs,
+            &self.triangles,
+        ))
+    }
+
+    /// Vertex normals as the sum of the incident faces' `cross(v1 − v0,
+    /// v2 − v0)` (area-weighted), normalised; zero where no face has area.
+    pub fn area_weighted_normals(&self) -> Vec<Vec3> {
+        let mut sum = vec![Vec3::ZERO; self.positions.len()];
+        for (i, tri) in self.triangles.iter().enumerate() {
+            let [a, b, c] = self.triangle_positions(i);
+            let n = (b - a).cross(c - a);
+            for &v in tri {
+                sum[v as usize] += n;
+            }
+        }
+        sum.into_iter().map(Vec3::normalize_or_zero).collect()
     }
 
     /// Model-space positions.

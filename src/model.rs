@@ -2,15 +2,16 @@
 //! instance that uses it. All of it is in model (local) space.
 
 use std::ops::ControlFlow;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 use std::time::Duration;
 
-use glam::{Vec3, Vec3A};
+use glam::{Vec3, Vec3A, Vec4};
 use obvhs::{bvh2::builder::build_bvh2_from_tris, bvh2::Bvh2, triangle::Triangle};
 
 use crate::bounds::{Aabb, BoundingSphere};
 use crate::bvh::{self, BoxRay, BvhPreset};
 use crate::mesh::Mesh;
+use crate::tangent::TangentMethod;
 use crate::triangle::{self, ShearedRay, TriangleHit};
 
 /// A mesh ready for queries: the mesh behind an `Arc` (never copied per
@@ -25,6 +26,10 @@ pub struct Model {
     corners: Vec<[Vec3; 3]>,
     aabb: Aabb,
     sphere: BoundingSphere,
+    /// How tangents are generated when the mesh has UVs but none supplied.
+    tangent_method: TangentMethod,
+    /// Generated on first need (the first hit that asks for a frame).
+    generated_tangents: OnceLock<Option<Vec<Vec4>>>,
 }
 
 /// A triangle hit inside one model: the cheap kernel record plus the mesh's
@@ -94,7 +99,31 @@ impl Model {
             aabb,
             sphere,
             mesh,
+            tangent_method: TangentMethod::default(),
+            generated_tangents: OnceLock::new(),
         }
+    }
+
+    /// Chooses how tangents are generated for a mesh with UVs and no
+    /// supplied tangents (default [`TangentMethod::MikkTSpace`], the glTF
+    /// recommendation; [`TangentMethod::Lengyel`] is 10–70× cheaper).
+    pub fn with_tangent_method(self, method: TangentMethod) -> Self {
+        Self {
+            tangent_method: method,
+            generated_tangents: OnceLock::new(),
+            ..self
+        }
+    }
+
+    /// The tangents hit frames use: the mesh's own, or generated from its UVs
+    /// on first call and cached; `None` for a mesh with neither. Call it once
+    /// after loading to keep generation off the first pick.
+    pub fn tangents(&self) -> Option<&[Vec4]> {
+        self.mesh.tangents().or_else(|| {
+            self.generated_tangents
+                .get_or_init(|| self.mesh.generate_tangents(self.tangent_method))
+                .as_deref()
+        })
     }
 
     /// The mesh.

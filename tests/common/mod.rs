@@ -54,13 +54,24 @@ impl Rng {
         }
         let shear = if self.f32() < 0.5 {
             Affine3A::from_cols_array(&[
-                1.0, self.range(-0.5, 0.5), 0.0, 0.0, 1.0, self.range(-0.5, 0.5), self.range(-0.5, 0.5), 0.0, 1.0,
-                0.0, 0.0, 0.0,
+                1.0,
+                self.range(-0.5, 0.5),
+                0.0,
+                0.0,
+                1.0,
+                self.range(-0.5, 0.5),
+                self.range(-0.5, 0.5),
+                0.0,
+                1.0,
+                0.0,
+                0.0,
+                0.0,
             ])
         } else {
             Affine3A::IDENTITY
         };
-        Affine3A::from_scale_rotation_translation(scale, self.quat(), self.vec3(-spread, spread)) * shear
+        Affine3A::from_scale_rotation_translation(scale, self.quat(), self.vec3(-spread, spread))
+            * shear
     }
 }
 
@@ -68,17 +79,43 @@ impl Rng {
 pub fn icosphere(subdivisions: u32, radius: f32, center: Vec3) -> Mesh {
     let t = (1.0 + 5f64.sqrt()) / 2.0;
     let mut p: Vec<DVec3> = [
-        (-1.0, t, 0.0), (1.0, t, 0.0), (-1.0, -t, 0.0), (1.0, -t, 0.0),
-        (0.0, -1.0, t), (0.0, 1.0, t), (0.0, -1.0, -t), (0.0, 1.0, -t),
-        (t, 0.0, -1.0), (t, 0.0, 1.0), (-t, 0.0, -1.0), (-t, 0.0, 1.0),
+        (-1.0, t, 0.0),
+        (1.0, t, 0.0),
+        (-1.0, -t, 0.0),
+        (1.0, -t, 0.0),
+        (0.0, -1.0, t),
+        (0.0, 1.0, t),
+        (0.0, -1.0, -t),
+        (0.0, 1.0, -t),
+        (t, 0.0, -1.0),
+        (t, 0.0, 1.0),
+        (-t, 0.0, -1.0),
+        (-t, 0.0, 1.0),
     ]
     .iter()
     .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
     .collect();
     let mut tris: Vec<[u32; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4], [11, 10, 2],
-        [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9], [4, 9, 5],
-        [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..subdivisions {
         let mut mid = std::collections::HashMap::new();
@@ -95,7 +132,10 @@ pub fn icosphere(subdivisions: u32, radius: f32, center: Vec3) -> Mesh {
         }
         tris = next;
     }
-    let positions = p.iter().map(|v| (*v * radius as f64 + center.as_dvec3()).as_vec3()).collect();
+    let positions = p
+        .iter()
+        .map(|v| (*v * radius as f64 + center.as_dvec3()).as_vec3())
+        .collect();
     Mesh::new(positions, tris).expect("icosphere is valid")
 }
 
@@ -155,7 +195,8 @@ pub fn world_corners(scene: &Scene, id: InstanceId, triangle: u32) -> [DVec3; 3]
         translation: inst.world_from_local.translation.as_dvec3(),
     };
     let mesh = scene.model(inst.model).expect("model").mesh();
-    mesh.triangle_positions(triangle as usize).map(|p| m.transform_point3(p.as_dvec3()))
+    mesh.triangle_positions(triangle as usize)
+        .map(|p| m.transform_point3(p.as_dvec3()))
 }
 
 /// Every hit of the ray on every live instance, sorted by (t, instance,
@@ -196,7 +237,10 @@ pub fn oracle_all(
             }
         }
     }
-    hits.sort_by(|a, b| a.t.total_cmp(&b.t).then((a.instance, a.triangle).cmp(&(b.instance, b.triangle))));
+    hits.sort_by(|a, b| {
+        a.t.total_cmp(&b.t)
+            .then((a.instance, a.triangle).cmp(&(b.instance, b.triangle)))
+    });
     hits
 }
 
@@ -215,14 +259,23 @@ pub fn agrees(engine: Option<(InstanceId, u32, f32)>, oracle: &[OracleHit]) -> R
         (Some((inst, tri, t)), Some(best)) => {
             let rel = (t as f64 - best.t).abs() / best.t.abs().max(1e-30);
             if inst == best.instance && tri == best.triangle {
-                return if rel <= 1e-5 { Ok(()) } else { Err(format!("t {t} vs {}", best.t)) };
+                return if rel <= 1e-5 {
+                    Ok(())
+                } else {
+                    Err(format!("t {t} vs {}", best.t))
+                };
             }
             let tie = rel <= 1e-5
-                && (oracle.iter().any(|h| h.instance == inst && h.triangle == tri) || near_edge(best));
+                && (oracle
+                    .iter()
+                    .any(|h| h.instance == inst && h.triangle == tri)
+                    || near_edge(best));
             if tie {
                 Ok(())
             } else {
-                Err(format!("engine ({inst:?}, {tri}, t={t}) vs oracle best {best:?}"))
+                Err(format!(
+                    "engine ({inst:?}, {tri}, t={t}) vs oracle best {best:?}"
+                ))
             }
         }
     }
