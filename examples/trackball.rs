@@ -3,40 +3,24 @@
 //!
 //! Run: `cargo run --example trackball`
 
-// The icosphere generator shared with the tests (the built-in teapot scene
-// will replace it as the default scene).
-#[path = "../tests/common/mod.rs"]
-mod common;
-
-use glam::{Affine3A, Quat, Vec2, Vec3};
-use raypick::{Camera, Model, Projection, RayCastSettings, Scene, Trackball, TrackballDrag};
+use glam::{Vec2, Vec3};
+use raypick::{default_scene, Camera, Projection, RayCastSettings, Trackball, TrackballDrag};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    // Three spheres in a row, each turned and squashed differently.
-    let mut scene = Scene::new();
-    let sphere = scene.add_model(Model::new(common::icosphere(3, 1.0, Vec3::ZERO)));
-    for (i, x) in [-2.5f32, 0.0, 2.5].into_iter().enumerate() {
-        let turn = Quat::from_rotation_y(0.7 * i as f32) * Quat::from_rotation_x(0.4);
-        let squash = Vec3::new(1.0, 0.6 + 0.2 * i as f32, 0.9);
-        scene.add_instance(
-            sphere,
-            Affine3A::from_scale_rotation_translation(squash, turn, Vec3::new(x, 0.0, 0.0)),
-        )?;
-    }
+    // The built-in scene: three Utah teapots sharing one model.
+    let mut scene = default_scene();
 
     let (width, height) = (800, 600);
     let camera = Camera::look_at(
-        Vec3::new(1.0, 3.0, 9.0),
-        Vec3::ZERO,
+        Vec3::new(1.0, 3.0, 11.0),
+        Vec3::new(0.0, 0.7, 0.0),
         Vec3::Y,
         Projection::Perspective { fov_y: 0.8 },
     )?;
     let trackball = Trackball::new(camera, height);
 
     // Mouse down: pick.
-    let down = camera
-        .project(Vec3::new(2.3, 0.3, 0.8), width, height)
-        .ok_or("behind the camera")?;
+    let down = Vec2::new(420.0, 290.0);
     let ray = camera.ray_through_pixel(down.x, down.y, width, height);
     let Some(hit) = scene.cast_ray(&ray, &RayCastSettings::default()) else {
         println!("nothing under pixel {down}");

@@ -5,6 +5,7 @@
 mod args;
 mod bench;
 mod cast;
+mod drag;
 mod json;
 mod pick;
 mod scene_cmd;
@@ -31,6 +32,8 @@ enum Command {
     Cast(cast::CastArgs),
     /// Print the scene's instances, sources, transforms, triangle counts and bounds.
     Scene(scene_cmd::SceneArgs),
+    /// Pick at a pixel and turn the picked instance by a drag to another pixel.
+    Drag(drag::DragArgs),
     /// Measure every method on the scene ladder; write docs/bench.md and docs/bench.svg.
     Bench(bench::BenchArgs),
 }
@@ -58,6 +61,7 @@ pub fn run() -> ExitCode {
         Command::Cast(a) => cast::run(&a, &mut out),
         Command::Scene(a) => scene_cmd::run(&a, &mut out),
         Command::Bench(a) => bench::run(&a, &mut out),
+        Command::Drag(a) => drag::run(&a, &mut out),
     };
     let result = result.and_then(|()| out.flush().map_err(|e| e.to_string()));
     match result {
