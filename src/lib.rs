@@ -5,6 +5,7 @@ mod bounds;
 mod bvh;
 mod camera;
 mod hit;
+mod load;
 mod mesh;
 mod model;
 mod query;
@@ -15,6 +16,9 @@ pub use bounds::{Aabb, BoundingSphere};
 pub use bvh::BvhPreset;
 pub use camera::{Camera, CameraError, Projection};
 pub use hit::{Hit, TangentFrame};
+pub use load::{
+    load_scene, load_scene_from_bytes, Format, LoadError, LoadOptions, LoadTimings, LoadedScene,
+};
 pub use mesh::{Mesh, MeshError};
 pub use model::Model;
 pub use query::{Backfaces, Kernel, Ray, RayCastSettings};
