@@ -110,6 +110,7 @@ pub(super) fn parse(
         options,
         budget: Budget::new(path, options),
         models: HashMap::new(),
+        geometry: HashMap::new(),
         parsed: Parsed {
             notes,
             ..Parsed::default()
@@ -205,7 +206,20 @@ struct Loader<'a> {
     /// (mesh, primitive) → index into `parsed.meshes`, or `None` when the
     /// primitive was skipped (built once, noted once).
     models: HashMap<(usize, usize), Option<usize>>,
+    /// Accessors of each built model → its index in `parsed.meshes`.
+    geometry: HashMap<Geometry, usize>,
     parsed: Parsed,
+}
+
+/// What makes two primitives the same model: mode and accessors.
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+struct Geometry {
+    mode: u32,
+    positions: usize,
+    indices: Option<usize>,
+    normals: Option<usize>,
+    uvs: Option<usize>,
+    tangents: Option<usize>,
 }
 
 /// An accessor's elements located in their buffer: element `i` is
@@ -477,6 +491,20 @@ impl<'a> Loader<'a> {
                 n % 3
             ));
         }
+        // Meshes that differ only in material reuse the same accessors: they
+        // share one model too.
+        let attribute = |semantic| primitive.get(&semantic).map(|a| a.index());
+        let geometry = Geometry {
+            mode: mode.as_gl_enum(),
+            positions: positions.index(),
+            indices: indices.as_ref().map(Accessor::index),
+            normals: attribute(Semantic::Normals),
+            uvs: attribute(Semantic::TexCoords(self.options.texcoord_set)),
+            tangents: attribute(Semantic::Tangents),
+        };
+        if let Some(&model) = self.geometry.get(&geometry) {
+            return Ok(Some(model));
+        }
         self.budget.vertices(positions.count())?;
         self.budget.triangles(triangle_count)?;
         let vertices: Vec<Vec3> = self
@@ -548,7 +576,9 @@ impl<'a> Loader<'a> {
             ));
         }
         self.parsed.meshes.push(out);
-        Ok(Some(self.parsed.meshes.len() - 1))
+        let model = self.parsed.meshes.len() - 1;
+        self.geometry.insert(geometry, model);
+        Ok(Some(model))
     }
 
     /// The bytes of buffer `index`, resolved on first use (so a file whose
