@@ -7,10 +7,15 @@
 //! A failed load cannot touch a caller's scene: loaders return a new
 //! `Scene` only on success, so there is nothing to test there.
 
+mod load_support;
+
 use std::path::{Path, PathBuf};
 
 use glam::{Vec2, Vec3};
-use raypick::{load_scene, load_scene_from_bytes, Format, LoadError, LoadOptions, LoadedScene, MeshError};
+use load_support::base64;
+use raypick::{
+    load_scene, load_scene_from_bytes, Format, LoadError, LoadOptions, LoadedScene, MeshError,
+};
 
 /// A one-triangle glTF: positions (0,0,0), (1,0,0), (0,1,0) then u16
 /// indices 0, 1, 2 in one buffer; every part replaceable.
@@ -53,7 +58,9 @@ impl Doc {
     }
 
     fn glb(&self) -> Vec<u8> {
-        let mut json = self.json(&format!(r#"{{"byteLength":{}}}"#, self.bin.len())).into_bytes();
+        let mut json = self
+            .json(&format!(r#"{{"byteLength":{}}}"#, self.bin.len()))
+            .into_bytes();
         while json.len() % 4 != 0 {
             json.push(b' ');
         }
@@ -78,7 +85,11 @@ impl Doc {
     /// The same document with the buffer as a base64 data URI.
     fn embedded(&self) -> Vec<u8> {
         let uri = format!("data:application/octet-stream;base64,{}", base64(&self.bin));
-        self.json(&format!(r#"{{"byteLength":{},"uri":"{uri}"}}"#, self.bin.len())).into_bytes()
+        self.json(&format!(
+            r#"{{"byteLength":{},"uri":"{uri}"}}"#,
+            self.bin.len()
+        ))
+        .into_bytes()
     }
 
     fn load(&self) -> Result<LoadedScene, LoadError> {
@@ -86,32 +97,31 @@ impl Doc {
     }
 }
 
-fn base64(bytes: &[u8]) -> String {
-    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut s = String::new();
-    for c in bytes.chunks(3) {
-        let n = (c[0] as u32) << 16 | (*c.get(1).unwrap_or(&0) as u32) << 8 | *c.get(2).unwrap_or(&0) as u32;
-        for k in 0..4 {
-            if k <= c.len() {
-                s.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
-            } else {
-                s.push('=');
-            }
-        }
-    }
-    s
-}
-
 fn load_glb(bytes: &[u8]) -> Result<LoadedScene, LoadError> {
-    load_scene_from_bytes(bytes, Format::Glb, Path::new("test.glb"), &LoadOptions::default())
+    load_scene_from_bytes(
+        bytes,
+        Format::Glb,
+        Path::new("test.glb"),
+        &LoadOptions::default(),
+    )
 }
 
 fn load_gltf(bytes: &[u8]) -> Result<LoadedScene, LoadError> {
-    load_scene_from_bytes(bytes, Format::Gltf, Path::new("test.gltf"), &LoadOptions::default())
+    load_scene_from_bytes(
+        bytes,
+        Format::Gltf,
+        Path::new("test.gltf"),
+        &LoadOptions::default(),
+    )
 }
 
 fn load_obj(text: &str) -> Result<LoadedScene, LoadError> {
-    load_scene_from_bytes(text.as_bytes(), Format::Obj, Path::new("test.obj"), &LoadOptions::default())
+    load_scene_from_bytes(
+        text.as_bytes(),
+        Format::Obj,
+        Path::new("test.obj"),
+        &LoadOptions::default(),
+    )
 }
 
 fn only_mesh(loaded: &LoadedScene) -> &raypick::Mesh {
@@ -129,7 +139,10 @@ fn temp_dir(name: &str) -> PathBuf {
 
 #[test]
 fn the_template_loads_as_glb_and_as_embedded_gltf() {
-    for loaded in [Doc::triangle().load().unwrap(), load_gltf(&Doc::triangle().embedded()).unwrap()] {
+    for loaded in [
+        Doc::triangle().load().unwrap(),
+        load_gltf(&Doc::triangle().embedded()).unwrap(),
+    ] {
         let mesh = only_mesh(&loaded);
         assert_eq!(mesh.triangles(), &[[0, 1, 2]]);
         assert_eq!(mesh.positions()[1], Vec3::X);
@@ -161,7 +174,11 @@ fn index_out_of_range_is_a_mesh_error_naming_the_mesh() {
     doc.bin[40] = 7; // third index: 2 → 7, with 3 vertices
     let err = doc.load().unwrap_err();
     match err {
-        LoadError::Mesh { mesh, source: MeshError::IndexOutOfRange { index: 7, .. }, .. } => {
+        LoadError::Mesh {
+            mesh,
+            source: MeshError::IndexOutOfRange { index: 7, .. },
+            ..
+        } => {
             assert_eq!(mesh, "mesh 0 'tri' primitive 0")
         }
         e => panic!("{e}"),
@@ -175,7 +192,13 @@ fn nan_and_infinite_positions_are_mesh_errors() {
         doc.bin[12..16].copy_from_slice(&bad.to_le_bytes());
         let err = doc.load().unwrap_err();
         assert!(
-            matches!(err, LoadError::Mesh { source: MeshError::NonFinitePosition { vertex: 1 }, .. }),
+            matches!(
+                err,
+                LoadError::Mesh {
+                    source: MeshError::NonFinitePosition { vertex: 1 },
+                    ..
+                }
+            ),
             "{err}"
         );
     }
@@ -185,9 +208,14 @@ fn nan_and_infinite_positions_are_mesh_errors() {
 fn accessor_past_the_buffer_end_is_an_accessor_error() {
     let mut doc = Doc::triangle();
     // 4 × 12 bytes of positions do not fit the 44-byte view.
-    doc.accessors = doc.accessors.replace(r#""count":3,"type":"VEC3""#, r#""count":4,"type":"VEC3""#);
+    doc.accessors = doc
+        .accessors
+        .replace(r#""count":3,"type":"VEC3""#, r#""count":4,"type":"VEC3""#);
     let err = doc.load().unwrap_err();
-    assert!(matches!(err, LoadError::Accessor { accessor: 0, .. }), "{err}");
+    assert!(
+        matches!(err, LoadError::Accessor { accessor: 0, .. }),
+        "{err}"
+    );
     // A buffer view past its buffer.
     let mut doc = Doc::triangle();
     doc.buffer_views = r#"[{"buffer":0,"byteOffset":8,"byteLength":44}]"#.into();
@@ -213,12 +241,27 @@ fn absurd_counts_are_refused_before_allocation() {
             "sparse":{"count":1,"indices":{"bufferView":0,"byteOffset":36,"componentType":5123},"values":{"bufferView":0}},"#,
     );
     let err = doc.load().unwrap_err();
-    assert!(matches!(err, LoadError::TooLarge { what: "vertices", .. }), "{err}");
+    assert!(
+        matches!(
+            err,
+            LoadError::TooLarge {
+                what: "vertices",
+                ..
+            }
+        ),
+        "{err}"
+    );
     // Counts that overflow `stride × count`.
     let mut doc = Doc::triangle();
-    doc.accessors = doc.accessors.replace(r#""count":3,"type":"SCALAR""#, r#""count":18446744073709551615,"type":"SCALAR""#);
+    doc.accessors = doc.accessors.replace(
+        r#""count":3,"type":"SCALAR""#,
+        r#""count":18446744073709551615,"type":"SCALAR""#,
+    );
     let err = doc.load().unwrap_err();
-    assert!(matches!(err, LoadError::TooLarge { .. } | LoadError::Gltf { .. }), "{err}");
+    assert!(
+        matches!(err, LoadError::TooLarge { .. } | LoadError::Gltf { .. }),
+        "{err}"
+    );
 }
 
 #[test]
@@ -226,7 +269,10 @@ fn missing_position_accessor_is_an_error_not_a_panic() {
     let mut doc = Doc::triangle();
     doc.primitive = r#"{"attributes":{"POSITION":99},"indices":1}"#.into();
     let err = doc.load().unwrap_err();
-    assert!(matches!(err, LoadError::Accessor { accessor: 99, .. }), "{err}");
+    assert!(
+        matches!(err, LoadError::Accessor { accessor: 99, .. }),
+        "{err}"
+    );
 }
 
 #[test]
@@ -240,13 +286,25 @@ fn node_cycles_are_node_errors() {
 #[test]
 fn singular_node_is_skipped_with_a_note() {
     let mut doc = Doc::triangle();
-    doc.nodes = r#"[{"children":[1,2]},{"mesh":0,"scale":[1,0,1]},{"mesh":0,"translation":[5,0,0]}]"#.into();
+    doc.nodes =
+        r#"[{"children":[1,2]},{"mesh":0,"scale":[1,0,1]},{"mesh":0,"translation":[5,0,0]}]"#
+            .into();
     let loaded = doc.load().unwrap();
     assert_eq!(loaded.scene.instances().count(), 1);
-    assert!(loaded.notes.iter().any(|n| n.contains("node 1 primitive 0: singular")), "{:?}", loaded.notes);
+    assert!(
+        loaded
+            .notes
+            .iter()
+            .any(|n| n.contains("node 1 primitive 0: singular")),
+        "{:?}",
+        loaded.notes
+    );
     // Only a singular node: nothing left to load.
     doc.nodes = r#"[{"mesh":0,"scale":[0,0,0]}]"#.into();
-    assert!(matches!(doc.load().unwrap_err(), LoadError::NoGeometry { .. }));
+    assert!(matches!(
+        doc.load().unwrap_err(),
+        LoadError::NoGeometry { .. }
+    ));
 }
 
 #[test]
@@ -266,15 +324,20 @@ fn node_transforms_compose_down_the_hierarchy() {
     doc.nodes = r#"[{"matrix":[0,1,0,0, -1,0,0,0, 0,0,1,0, 10,0,0,1],"children":[1]},{"mesh":0,"scale":[2,2,2]}]"#.into();
     let loaded = doc.load().unwrap();
     let (_, inst) = loaded.scene.instances().next().unwrap();
-    assert!((inst.world_from_local.transform_point3(Vec3::X) - Vec3::new(10.0, 2.0, 0.0)).length() < 1e-5);
+    assert!(
+        (inst.world_from_local.transform_point3(Vec3::X) - Vec3::new(10.0, 2.0, 0.0)).length()
+            < 1e-5
+    );
 }
 
 #[test]
 fn gpu_instancing_places_one_instance_per_entry() {
     let mut doc = Doc::triangle();
     // Three translations after the 44 bytes of the template.
-    doc.bin.extend(f32s(&[1.0, 0.0, 0.0, 2.0, 0.0, 0.0, 3.0, 0.0, 0.0]));
-    doc.buffer_views = r#"[{"buffer":0,"byteLength":44},{"buffer":0,"byteOffset":44,"byteLength":36}]"#.into();
+    doc.bin
+        .extend(f32s(&[1.0, 0.0, 0.0, 2.0, 0.0, 0.0, 3.0, 0.0, 0.0]));
+    doc.buffer_views =
+        r#"[{"buffer":0,"byteLength":44},{"buffer":0,"byteOffset":44,"byteLength":36}]"#.into();
     doc.accessors = doc.accessors.replace(
         "\"SCALAR\"}]",
         r#""SCALAR"},{"bufferView":1,"componentType":5126,"count":3,"type":"VEC3"}]"#,
@@ -282,17 +345,45 @@ fn gpu_instancing_places_one_instance_per_entry() {
     doc.nodes = r#"[{"mesh":0,"translation":[0,10,0],"extensions":{"EXT_mesh_gpu_instancing":{"attributes":{"TRANSLATION":2}}}}]"#.into();
     doc.extra = r#","extensionsUsed":["EXT_mesh_gpu_instancing"],"extensionsRequired":["EXT_mesh_gpu_instancing"]"#.into();
     let loaded = doc.load().unwrap();
-    let origins: Vec<Vec3> =
-        loaded.scene.instances().map(|(_, i)| i.world_from_local.transform_point3(Vec3::ZERO)).collect();
-    assert_eq!(origins, vec![Vec3::new(1.0, 10.0, 0.0), Vec3::new(2.0, 10.0, 0.0), Vec3::new(3.0, 10.0, 0.0)]);
+    let origins: Vec<Vec3> = loaded
+        .scene
+        .instances()
+        .map(|(_, i)| i.world_from_local.transform_point3(Vec3::ZERO))
+        .collect();
+    assert_eq!(
+        origins,
+        vec![
+            Vec3::new(1.0, 10.0, 0.0),
+            Vec3::new(2.0, 10.0, 0.0),
+            Vec3::new(3.0, 10.0, 0.0)
+        ]
+    );
     assert!(loaded.notes.is_empty(), "{:?}", loaded.notes);
     // Over the instance limit.
-    let options = LoadOptions { max_instances: 2, ..LoadOptions::default() };
-    let err = load_scene_from_bytes(&doc.glb(), Format::Glb, Path::new("i.glb"), &options).unwrap_err();
-    assert!(matches!(err, LoadError::TooLarge { what: "instances", count: 3, limit: 2, .. }), "{err}");
+    let options = LoadOptions {
+        max_instances: 2,
+        ..LoadOptions::default()
+    };
+    let err =
+        load_scene_from_bytes(&doc.glb(), Format::Glb, Path::new("i.glb"), &options).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            LoadError::TooLarge {
+                what: "instances",
+                count: 3,
+                limit: 2,
+                ..
+            }
+        ),
+        "{err}"
+    );
     // Attributes with different counts.
     doc.nodes = r#"[{"mesh":0,"extensions":{"EXT_mesh_gpu_instancing":{"attributes":{"TRANSLATION":2,"SCALE":0}}}}]"#.into();
-    doc.accessors = doc.accessors.replace(r#""count":3,"type":"VEC3","min""#, r#""count":2,"type":"VEC3","min""#);
+    doc.accessors = doc.accessors.replace(
+        r#""count":3,"type":"VEC3","min""#,
+        r#""count":2,"type":"VEC3","min""#,
+    );
     let err = doc.load().unwrap_err();
     assert!(matches!(err, LoadError::Node { node: 0, .. }), "{err}");
 }
@@ -309,11 +400,17 @@ fn sparse_accessors_override_their_base() {
         r#""max":[4,1,0],"sparse":{"count":1,"indices":{"bufferView":1,"componentType":5121},"values":{"bufferView":2}}}"#,
     );
     let loaded = doc.load().unwrap();
-    assert_eq!(only_mesh(&loaded).positions(), &[Vec3::ZERO, Vec3::new(4.0, 0.0, 0.0), Vec3::Y]);
+    assert_eq!(
+        only_mesh(&loaded).positions(),
+        &[Vec3::ZERO, Vec3::new(4.0, 0.0, 0.0), Vec3::Y]
+    );
     // A sparse index past the accessor's count.
     doc.bin[44] = 3;
     let err = doc.load().unwrap_err();
-    assert!(matches!(err, LoadError::Accessor { accessor: 0, .. }), "{err}");
+    assert!(
+        matches!(err, LoadError::Accessor { accessor: 0, .. }),
+        "{err}"
+    );
 }
 
 #[test]
@@ -321,7 +418,8 @@ fn normalized_uvs_u8_u32_and_missing_indices() {
     let mut doc = Doc::triangle();
     // TEXCOORD_1 as normalized u8 pairs (stride 4) at 44; u32 indices at 56.
     doc.bin.extend([255, 0, 0, 0, 0, 51, 0, 0, 255, 255, 0, 0]);
-    doc.bin.extend([0u32, 2, 1].iter().flat_map(|i| i.to_le_bytes()));
+    doc.bin
+        .extend([0u32, 2, 1].iter().flat_map(|i| i.to_le_bytes()));
     doc.buffer_views = r#"[{"buffer":0,"byteLength":44},{"buffer":0,"byteOffset":44,"byteLength":12,"byteStride":4},{"buffer":0,"byteOffset":56,"byteLength":12}]"#.into();
     doc.accessors = doc.accessors.replace(
         "\"SCALAR\"}]",
@@ -330,16 +428,22 @@ fn normalized_uvs_u8_u32_and_missing_indices() {
     );
     doc.primitive = r#"{"attributes":{"POSITION":0,"TEXCOORD_1":2},"indices":3}"#.into();
     let options = LoadOptions::default().with_texcoord_set(1);
-    let loaded = load_scene_from_bytes(&doc.glb(), Format::Glb, Path::new("uv.glb"), &options).unwrap();
+    let loaded =
+        load_scene_from_bytes(&doc.glb(), Format::Glb, Path::new("uv.glb"), &options).unwrap();
     let mesh = only_mesh(&loaded);
     assert_eq!(mesh.triangles(), &[[0, 2, 1]]);
-    assert_eq!(mesh.uvs().unwrap(), &[Vec2::new(1.0, 0.0), Vec2::new(0.0, 0.2), Vec2::ONE]);
+    assert_eq!(
+        mesh.uvs().unwrap(),
+        &[Vec2::new(1.0, 0.0), Vec2::new(0.0, 0.2), Vec2::ONE]
+    );
     // TEXCOORD_0 asked for and absent: no UVs, still loads.
     assert!(only_mesh(&doc.load().unwrap()).uvs().is_none());
     // u8 indices, then no indices at all.
     let mut doc = Doc::triangle();
     doc.bin[36..40].copy_from_slice(&[2, 1, 0, 0]);
-    doc.accessors = doc.accessors.replace(r#""componentType":5123"#, r#""componentType":5121"#);
+    doc.accessors = doc
+        .accessors
+        .replace(r#""componentType":5123"#, r#""componentType":5121"#);
     assert_eq!(only_mesh(&doc.load().unwrap()).triangles(), &[[2, 1, 0]]);
     doc.primitive = r#"{"attributes":{"POSITION":0}}"#.into();
     assert_eq!(only_mesh(&doc.load().unwrap()).triangles(), &[[0, 1, 2]]);
@@ -353,16 +457,27 @@ fn required_extensions_load_unless_they_compress_geometry() {
     assert_eq!(loaded.notes.len(), 1, "{:?}", loaded.notes);
     assert!(loaded.notes[0].contains("KHR_materials_unlit"));
     doc.extra = r#","extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"]"#.into();
-    assert!(matches!(doc.load().unwrap_err(), LoadError::Unsupported { .. }));
+    assert!(matches!(
+        doc.load().unwrap_err(),
+        LoadError::Unsupported { .. }
+    ));
 }
 
 #[test]
 fn bad_data_uri_is_a_buffer_error_and_external_buffers_need_a_folder() {
     let doc = Doc::triangle();
-    let json = String::from_utf8(doc.embedded()).unwrap().replace(";base64,", ";base64,!!");
-    assert!(matches!(load_gltf(json.as_bytes()).unwrap_err(), LoadError::Buffer { buffer: 0, .. }));
+    let json = String::from_utf8(doc.embedded())
+        .unwrap()
+        .replace(";base64,", ";base64,!!");
+    assert!(matches!(
+        load_gltf(json.as_bytes()).unwrap_err(),
+        LoadError::Buffer { buffer: 0, .. }
+    ));
     let external = doc.json(r#"{"byteLength":44,"uri":"tri.bin"}"#);
-    assert!(matches!(load_gltf(external.as_bytes()).unwrap_err(), LoadError::Unsupported { .. }));
+    assert!(matches!(
+        load_gltf(external.as_bytes()).unwrap_err(),
+        LoadError::Unsupported { .. }
+    ));
     // On disk: missing .bin is an Io error naming it; a short one a Buffer error.
     let dir = temp_dir("external");
     let gltf = dir.join("tri.gltf");
@@ -372,13 +487,24 @@ fn bad_data_uri_is_a_buffer_error_and_external_buffers_need_a_folder() {
         e => panic!("{e}"),
     }
     std::fs::write(dir.join("tri.bin"), &doc.bin[..40]).unwrap();
-    assert!(matches!(load_scene(&gltf, &LoadOptions::default()).unwrap_err(), LoadError::Buffer { .. }));
+    assert!(matches!(
+        load_scene(&gltf, &LoadOptions::default()).unwrap_err(),
+        LoadError::Buffer { .. }
+    ));
     std::fs::write(dir.join("tri.bin"), &doc.bin).unwrap();
-    assert_eq!(only_mesh(&load_scene(&gltf, &LoadOptions::default()).unwrap()).triangles().len(), 1);
+    assert_eq!(
+        only_mesh(&load_scene(&gltf, &LoadOptions::default()).unwrap())
+            .triangles()
+            .len(),
+        1
+    );
     // Percent-escapes that are not UTF-8: an error, not a panic.
     let escaped = doc.json(r#"{"byteLength":44,"uri":"%FF.bin"}"#);
     std::fs::write(&gltf, escaped).unwrap();
-    assert!(matches!(load_scene(&gltf, &LoadOptions::default()).unwrap_err(), LoadError::Buffer { .. }));
+    assert!(matches!(
+        load_scene(&gltf, &LoadOptions::default()).unwrap_err(),
+        LoadError::Buffer { .. }
+    ));
     std::fs::remove_dir_all(dir).unwrap();
 }
 
@@ -396,7 +522,10 @@ fn unknown_extensions_are_unsupported_unless_they_carry_the_glb_magic() {
     let dir = temp_dir("ext");
     let txt = dir.join("scene.txt");
     std::fs::write(&txt, "v 0 0 0").unwrap();
-    assert!(matches!(load_scene(&txt, &LoadOptions::default()).unwrap_err(), LoadError::Unsupported { .. }));
+    assert!(matches!(
+        load_scene(&txt, &LoadOptions::default()).unwrap_err(),
+        LoadError::Unsupported { .. }
+    ));
     let bin = dir.join("scene.bin");
     std::fs::write(&bin, Doc::triangle().glb()).unwrap();
     assert!(load_scene(&bin, &LoadOptions::default()).is_ok());
@@ -407,20 +536,50 @@ fn unknown_extensions_are_unsupported_unless_they_carry_the_glb_magic() {
 fn obj_missing_mtl_is_a_note_and_bad_indices_are_obj_errors() {
     let dir = temp_dir("obj");
     let obj = dir.join("quad.obj");
-    std::fs::write(&obj, "mtllib nowhere.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nusemtl red\nf 1 2 3 4\n").unwrap();
+    std::fs::write(
+        &obj,
+        "mtllib nowhere.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nusemtl red\nf 1 2 3 4\n",
+    )
+    .unwrap();
     let loaded = load_scene(&obj, &LoadOptions::default()).unwrap();
     assert_eq!(only_mesh(&loaded).triangles().len(), 2);
-    assert!(loaded.notes.iter().any(|n| n.contains("nowhere.mtl") && n.contains("missing")), "{:?}", loaded.notes);
+    assert!(
+        loaded
+            .notes
+            .iter()
+            .any(|n| n.contains("nowhere.mtl") && n.contains("missing")),
+        "{:?}",
+        loaded.notes
+    );
     // A .mtl tobj would panic on (a colour with two numbers): a note.
     std::fs::write(dir.join("nowhere.mtl"), "newmtl red\nKd 1 0\n").unwrap();
     let loaded = load_scene(&obj, &LoadOptions::default()).unwrap();
-    assert!(loaded.notes.iter().any(|n| n.contains("fewer than 3")), "{:?}", loaded.notes);
+    assert!(
+        loaded.notes.iter().any(|n| n.contains("fewer than 3")),
+        "{:?}",
+        loaded.notes
+    );
     std::fs::remove_dir_all(dir).unwrap();
 
     let err = load_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").unwrap_err();
-    assert!(matches!(err, LoadError::Obj { source: tobj::LoadError::FaceVertexOutOfBounds, .. }), "{err}");
+    assert!(
+        matches!(
+            err,
+            LoadError::Obj {
+                source: tobj::LoadError::FaceVertexOutOfBounds,
+                ..
+            }
+        ),
+        "{err}"
+    );
     let err = load_obj("v 0 0 0\nv 1 0 x\n").unwrap_err();
     assert!(matches!(err, LoadError::Obj { .. }), "{err}");
-    assert!(matches!(load_obj("# nothing\n").unwrap_err(), LoadError::NoGeometry { .. }));
-    assert!(matches!(load_obj("v 0 0 0\nv 1 0 0\nl 1 2\n").unwrap_err(), LoadError::NoGeometry { .. }));
+    assert!(matches!(
+        load_obj("# nothing\n").unwrap_err(),
+        LoadError::NoGeometry { .. }
+    ));
+    assert!(matches!(
+        load_obj("v 0 0 0\nv 1 0 0\nl 1 2\n").unwrap_err(),
+        LoadError::NoGeometry { .. }
+    ));
 }

@@ -138,10 +138,11 @@ fn load_mtl(base: Option<&Path>, mtl: &Path, notes: &RefCell<Vec<String>>) -> to
 /// lines read so far).
 ///
 /// tobj 4.0.5 turns index `0` and relative indices reaching before the first
-/// element into `usize::MAX`-sized values and then overflows
-/// (`vt * 2 + 1`), which panics in debug builds. Positive indices are
-/// bounded here only by `u32::MAX` (tobj itself reports those past the end,
-/// which may be defined later in the file).
+/// element into wrapped `usize` values: `usize::MAX` it then takes for "no
+/// UV / normal" and silently drops, anything below overflows `vt * 2 + 1`
+/// (a panic in debug builds; regression cases in the tests below). Positive
+/// indices are bounded here only by `u32::MAX` (tobj itself reports those
+/// past the end, which may be defined later in the file).
 fn check_face_indices(bytes: &[u8]) -> Result<(), (usize, tobj::LoadError)> {
     use tobj::LoadError::{FaceNormalOutOfBounds, FaceTexCoordOutOfBounds, FaceVertexOutOfBounds};
     const ERRORS: [tobj::LoadError; 3] = [
@@ -221,6 +222,9 @@ mod tests {
             "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/-2 2/1 3/1\n",
             "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//0 2//1 3//1\n",
             "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -4\n",
+            // These two panicked inside tobj without the check.
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/-3 2/1 3/1\n",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//-5 2//1 3//1\n",
         ] {
             let err = load(text).err().expect(text);
             assert!(
