@@ -36,6 +36,7 @@ mod bvh;
 mod camera;
 mod default_scene;
 mod hit;
+mod load;
 mod mesh;
 mod model;
 pub mod normal_map;
@@ -54,6 +55,9 @@ pub use bvh::BvhPreset;
 pub use camera::{Camera, CameraError, Projection};
 pub use default_scene::{default_scene, teapot_mesh, DEFAULT_TEAPOT_SUBDIVISIONS};
 pub use hit::{Hit, TangentFrame};
+pub use load::{
+    load_scene, load_scene_from_bytes, Format, LoadError, LoadOptions, LoadTimings, LoadedScene,
+};
 pub use mesh::{Mesh, MeshError};
 pub use model::Model;
 pub use query::{Backfaces, Kernel, Ray, RayCastSettings};
