@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 use glam::Vec3;
-use raypick::{Kernel, Scene};
+use raypick::{Kernel, LoadOptions, Scene};
 
 /// The scene to load: a file, or the built-in three teapots.
 #[derive(Args)]
@@ -16,14 +16,33 @@ pub struct SceneArg {
 impl SceneArg {
     /// Loads the scene (or builds the default one).
     pub fn load(&self) -> Result<Scene, String> {
+        self.load_with_notes().map(|(scene, _)| scene)
+    }
+
+    /// Loads the scene with the loader's notes (skipped primitives, missing
+    /// material files); the default scene has none.
+    pub fn load_with_notes(&self) -> Result<(Scene, Vec<String>), String> {
         match &self.scene {
-            None => Ok(raypick::default_scene()),
-            Some(path) => Err(format!(
-                "{}: scene files are not supported by this build",
-                path.display()
-            )),
+            None => Ok((raypick::default_scene(), Vec::new())),
+            Some(path) => raypick::load_scene(path, &LoadOptions::default())
+                .map(|loaded| (loaded.scene, loaded.notes))
+                .map_err(|e| error_chain(&e)),
         }
     }
+}
+
+/// An error and its sources on one line.
+fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut source = e.source();
+    while let Some(cause) = source {
+        let text = cause.to_string();
+        if !s.contains(&text) {
+            s += &format!(": {text}");
+        }
+        source = cause.source();
+    }
+    s.replace('\n', " ")
 }
 
 /// `--kernel mt|watertight`.

@@ -110,7 +110,7 @@ fn methods(w: &Workload) -> Vec<Method<'_>> {
 pub fn run(args: &BenchArgs, out: &mut impl Write) -> Result<(), String> {
     let ladder: &[(usize, usize)] = if args.quick { &QUICK } else { &FULL };
     let (picks, warmup) = if args.quick { (500, 100) } else { (3000, 500) };
-    let io = |e: std::io::Error| e.to_string();
+    let io = super::io_error;
     let mut rows = Vec::new();
     let mut throughput = Vec::new();
     for &(instances, triangles) in ladder {

@@ -74,7 +74,7 @@ pub fn run(args: &CastArgs, out: &mut impl Write) -> Result<(), String> {
             std::fs::File::open(&args.rays).map_err(|e| format!("{}: {e}", args.rays.display()))?;
         Box::new(BufReader::new(file))
     };
-    let io = |e: std::io::Error| e.to_string();
+    let io = super::io_error;
     let mut index = 0;
     for (number, line) in input.lines().enumerate() {
         let line = line.map_err(io)?;

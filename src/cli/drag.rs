@@ -43,7 +43,7 @@ pub fn run(args: &DragArgs, out: &mut impl Write) -> Result<(), String> {
     let (w, h) = args.camera.size;
     let (from, to) = (Vec2::from(args.pixel), Vec2::from(args.to));
     let ray = camera.ray_through_pixel(from.x, from.y, w, h);
-    let io = |e: std::io::Error| e.to_string();
+    let io = super::io_error;
     let Some(hit) = scene.cast_ray(&ray, &RayCastSettings::default()) else {
         return if args.json {
             writeln!(out, "{{\"hit\":false}}").map_err(io)

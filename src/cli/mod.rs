@@ -38,6 +38,18 @@ enum Command {
     Bench(bench::BenchArgs),
 }
 
+/// The message of a closed output pipe (`raypick scene | head`): not an error.
+const BROKEN_PIPE: &str = "output closed";
+
+/// An output error as a message; a closed pipe becomes [`BROKEN_PIPE`].
+fn io_error(e: std::io::Error) -> String {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        BROKEN_PIPE.into()
+    } else {
+        e.to_string()
+    }
+}
+
 /// Runs the command line; never panics on bad input.
 pub fn run() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -63,9 +75,10 @@ pub fn run() -> ExitCode {
         Command::Bench(a) => bench::run(&a, &mut out),
         Command::Drag(a) => drag::run(&a, &mut out),
     };
-    let result = result.and_then(|()| out.flush().map_err(|e| e.to_string()));
+    let result = result.and_then(|()| out.flush().map_err(io_error));
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(message) if message == BROKEN_PIPE => ExitCode::SUCCESS,
         Err(message) => {
             eprintln!("raypick: {message}");
             ExitCode::FAILURE

@@ -77,7 +77,7 @@ pub fn run(args: &PickArgs, out: &mut impl Write) -> Result<(), String> {
     let ray = camera.ray_through_pixel(args.pixel.0, args.pixel.1, w, h);
     let settings = RayCastSettings::default().with_kernel(args.kernel.into());
     let hit = scene.cast_ray(&ray, &settings);
-    let io = |e: std::io::Error| e.to_string();
+    let io = super::io_error;
     if args.json {
         let line = serde_json::to_string(&HitLine::new(0, hit.as_ref(), &scene))
             .map_err(|e| e.to_string())?;

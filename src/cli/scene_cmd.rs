@@ -33,6 +33,7 @@ struct InstanceLine {
 
 #[derive(Serialize)]
 struct Summary {
+    notes: Vec<String>,
     models: usize,
     instances: usize,
     unique_triangles: usize,
@@ -43,8 +44,8 @@ struct Summary {
 
 /// Runs `scene`.
 pub fn run(args: &SceneArgs, out: &mut impl Write) -> Result<(), String> {
-    let scene = args.scene.load()?;
-    let io = |e: std::io::Error| e.to_string();
+    let (scene, notes) = args.scene.load_with_notes()?;
+    let io = super::io_error;
     let lines: Vec<InstanceLine> = scene
         .instances()
         .map(|(id, inst)| {
@@ -71,6 +72,7 @@ pub fn run(args: &SceneArgs, out: &mut impl Write) -> Result<(), String> {
         .collect();
     let b = scene.world_bounds();
     let summary = Summary {
+        notes,
         models: scene.models().len(),
         instances: lines.len(),
         unique_triangles: scene
@@ -110,6 +112,9 @@ pub fn run(args: &SceneArgs, out: &mut impl Write) -> Result<(), String> {
         summary.bounds_max
     )
     .map_err(io)?;
+    for note in &summary.notes {
+        writeln!(out, "note: {note}").map_err(io)?;
+    }
     for l in &lines {
         let m = &l.world_from_local;
         writeln!(
