@@ -40,11 +40,23 @@
 //!   both hits are near an edge (the two sides of a shared edge);
 //! - otherwise the closer hit (or the only one) is near an edge that the
 //!   other side passed: a leak through a shared edge or vertex, or a
-//!   silhouette edge clipped by one side only. Counted per side as
-//!   `raypick_leaks` / `embree_leaks`.
+//!   silhouette edge clipped by one side only. The f64 oracle tells the
+//!   two apart, and true leaks are counted per side
+//!   ([`ClassReport::raypick_leaks`], [`ClassReport::embree_leaks`]).
 //!
 //! Every other disagreement is listed, with the f64 brute-force answer
 //! ([`Disagreement::oracle`]) to say which side was right.
+//!
+//! # Precision
+//!
+//! Agreeing, non-grazing hits must match within [`T_TOLERANCE`] relative in
+//! `t` and [`UV_TOLERANCE`] in `u`, `v`, unless the hit's own rounding band
+//! is wider (`band / (t·|d|)` for `t`, `band / h_min` for `u`, `v`, with the
+//! band above): f32 engines cannot do better on a small triangle seen from
+//! far at a glancing angle, and both engines' distance to the f64 answer is
+//! of that size there. Hits outside both are listed as
+//! [`ClassReport::imprecise`]. [`CrosscheckReport::passed`] asks for no
+//! listed disagreement and no imprecise hit.
 
 use std::collections::HashMap;
 use std::fmt;
@@ -197,7 +209,8 @@ impl fmt::Display for HitSummary {
     }
 }
 
-/// A non-tie disagreement, with everything needed to replay it.
+/// A listed case (a non-tie disagreement, or an imprecise agreeing hit),
+/// with everything needed to replay it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Disagreement {
     /// The ray's class.
@@ -266,17 +279,19 @@ pub struct ClassReport {
     /// [`UV_TOLERANCE`], and by more than the hit's rounding band (see the
     /// module docs).
     pub imprecise: Vec<Disagreement>,
-    /// Largest `|t_raypick − t_embree| / |t_embree|` on agreeing hits.
+    /// Largest `|t_raypick − t_embree| / |t_embree|` on agreeing,
+    /// non-grazing hits.
     pub max_rel_t: f64,
-    /// Largest `|u_raypick − u_embree|` on agreeing hits.
+    /// Largest `|u_raypick − u_embree|` on agreeing, non-grazing hits.
     pub max_du: f64,
-    /// Largest `|v_raypick − v_embree|` on agreeing hits.
+    /// Largest `|v_raypick − v_embree|` on agreeing, non-grazing hits.
     pub max_dv: f64,
-    /// 99.9th percentile of the relative `t` difference on agreeing hits.
+    /// 99.9th percentile (nearest rank) of the relative `t` difference on
+    /// agreeing, non-grazing hits.
     pub p999_rel_t: f64,
-    /// 99.9th percentile of `|Δu|` on agreeing hits.
+    /// 99.9th percentile of `|Δu|` on agreeing, non-grazing hits.
     pub p999_du: f64,
-    /// 99.9th percentile of `|Δv|` on agreeing hits.
+    /// 99.9th percentile of `|Δv|` on agreeing, non-grazing hits.
     pub p999_dv: f64,
 }
 
@@ -374,9 +389,16 @@ impl fmt::Display for CrosscheckReport {
         writeln!(
             f,
             "ties: hits within max({TIE_BARYCENTRIC:e}, {TIE_ULPS} ulps of the rounded magnitude / |cos θ|) \
-             (barycentric) of an edge, or the same plane t within {TIE_SAME_T:e} relative; \
-             imprecise: agreeing hits off by more than {T_TOLERANCE:e} in t (relative) or {UV_TOLERANCE:e} in u, v \
-             and by more than their rounding band; maxima leave out {} grazing hits (|cos θ| < {GRAZING_COS})",
+             (barycentric) of an edge, or the same plane t within {TIE_SAME_T:e} relative"
+        )?;
+        writeln!(
+            f,
+            "imprecise: agreeing hits off by more than {T_TOLERANCE:e} in t (relative) or \
+             {UV_TOLERANCE:e} in u, v, and by more than their rounding band"
+        )?;
+        writeln!(
+            f,
+            "maxima and percentiles leave out {} grazing hits (|cos θ| < {GRAZING_COS})",
             self.rows.iter().map(|r| r.grazing).sum::<usize>()
         )?;
         writeln!(
@@ -443,7 +465,14 @@ impl fmt::Display for CrosscheckReport {
     }
 }
 
-/// Builds an [`EmbreeScene`] of `scene` and runs [`crosscheck_with`].
+/// Builds an [`EmbreeScene`] of `scene` and runs [`crosscheck_with`]:
+/// `rays` rays of each [`RayClass`] from `seed`.
+///
+/// # Panics
+///
+/// When Embree cannot build the scene (see [`EmbreeScene::from_scene`]);
+/// build with [`EmbreeScene::try_new`] and call [`crosscheck_with`] to
+/// handle that instead.
 pub fn crosscheck(scene: &Scene, rays: usize, seed: u64) -> CrosscheckReport {
     crosscheck_with(scene, &EmbreeScene::from_scene(scene), rays, seed)
 }

@@ -1,9 +1,11 @@
 //! The same scene and queries answered by Embree: the reference raypick is
 //! checked against (feature `embree`).
 //!
-//! Embree 3.13.5 (Debian's `libembree-dev`) through the `embree3` crate 0.4.1,
-//! which binds exactly that version with no build script of ours (the
-//! `embree` crate targets Embree 4's API, which Debian does not ship).
+//! Embree 3.13.5 (Debian's `libembree-dev`) through the `embree3` crate
+//! 0.4.1, chosen because it binds exactly that version, links it with no
+//! build script or environment of ours, and covers everything used here
+//! (robust scenes, instances with column-major 4×4 transforms, `Send + Sync`
+//! committed scenes, the device memory monitor).
 //!
 //! # Mapping
 //!
