@@ -40,8 +40,9 @@
 //!   both hits are near an edge (the two sides of a shared edge);
 //! - otherwise the closer hit (or the only one) is near an edge that the
 //!   other side passed: a leak through a shared edge or vertex, or a
-//!   silhouette edge clipped by one side only. The f64 oracle tells the
-//!   two apart, and true leaks are counted per side
+//!   silhouette edge clipped by one side only. Leaks that can be told apart
+//!   (the leaking side met the same instance farther on, and the f64 oracle
+//!   confirms the surface) are counted per side
 //!   ([`ClassReport::raypick_leaks`], [`ClassReport::embree_leaks`]).
 //!
 //! Every other disagreement is listed, with the f64 brute-force answer
@@ -262,13 +263,15 @@ pub struct ClassReport {
     pub grazing: usize,
     /// Disagreements classified as ties (see the module docs).
     pub ties: usize,
-    /// Of `ties`: raypick leaked. Embree hit closer, near an edge, and the
-    /// f64 oracle confirms that the ray crosses the surface there (hits on
-    /// that instance within [`LEAK_SAME_T`] relative of Embree's `t`, all
-    /// entering or all leaving): raypick passed through an edge or vertex.
-    /// Where the oracle finds no such hit, or the ray enters and leaves
-    /// within that window (it only touches a silhouette edge), passing is a
-    /// tie, not a leak.
+    /// Of `ties`: raypick leaked. Embree hit closer, near an edge; raypick
+    /// hit the same instance farther on (it slipped through and met the
+    /// far side); and the f64 oracle confirms that the ray crosses the
+    /// surface where Embree hit (hits on that instance within
+    /// [`LEAK_SAME_T`] relative of Embree's `t`, all entering or all
+    /// leaving). A side that sees nothing at all, or passes a silhouette
+    /// edge the ray only touches, makes a tie that is not counted here (a
+    /// leak through an open mesh is among those: without topology it cannot
+    /// be told from a touch).
     pub raypick_leaks: usize,
     /// Of `ties`: Embree leaked, as above with the sides swapped.
     pub embree_leaks: usize,
@@ -586,24 +589,18 @@ fn compare(
                 true
             } else if a.t <= b.t {
                 let tie = near_edge(a);
-                row.embree_leaks += (tie && leak_confirmed(scene, &ray, a)) as usize;
+                row.embree_leaks += (tie && leak_confirmed(scene, &ray, a, b)) as usize;
                 tie
             } else {
                 let tie = near_edge(b);
-                row.raypick_leaks += (tie && leak_confirmed(scene, &ray, b)) as usize;
+                row.raypick_leaks += (tie && leak_confirmed(scene, &ray, b, a)) as usize;
                 tie
             }
         }
-        (Some(a), None) => {
-            let tie = near_edge(a);
-            row.embree_leaks += (tie && leak_confirmed(scene, &ray, a)) as usize;
-            tie
-        }
-        (None, Some(b)) => {
-            let tie = near_edge(b);
-            row.raypick_leaks += (tie && leak_confirmed(scene, &ray, b)) as usize;
-            tie
-        }
+        // One side saw nothing: a touch, or a leak through an open mesh,
+        // which the oracle cannot tell apart; a tie, not counted as a leak.
+        (Some(a), None) => near_edge(a),
+        (None, Some(b)) => near_edge(b),
     };
     if tie {
         row.ties += 1;
@@ -720,18 +717,24 @@ fn oracle_closest(scene: &Scene, ray: &Ray) -> Option<HitSummary> {
     best.map(|(_, h)| h)
 }
 
-/// Whether `h`, a hit near an edge that the other side passed, marks a leak:
-/// the f64 oracle, on `h`'s instance, hits within [`LEAK_SAME_T`] relative
-/// of `h.t` (the surface is really there), and does not both enter and
-/// leave the surface within that window (a ray through a silhouette edge
-/// within rounding of it only touches the mesh: passing it is a tie).
-fn leak_confirmed(scene: &Scene, ray: &Ray, h: &HitSummary) -> bool {
+/// Whether `closer`, a hit near an edge, and `farther`, the other side's
+/// answer, mark a leak of the other side: `farther` lies on the same
+/// instance (the ray went on through it and met it again, as a ray through
+/// a closed mesh does when it slips between two triangles), and the f64
+/// oracle, on that instance, hits within [`LEAK_SAME_T`] relative of
+/// `closer.t` (the surface is really there) without both entering and
+/// leaving within that window (a ray within rounding of a silhouette edge
+/// only touches the mesh there: passing it is a tie).
+fn leak_confirmed(scene: &Scene, ray: &Ray, closer: &HitSummary, farther: &HitSummary) -> bool {
+    if farther.instance != closer.instance {
+        return false;
+    }
     let (mut front, mut back) = (false, false);
-    let t0 = h.t as f64;
+    let t0 = closer.t as f64;
     oracle_hits(
         scene,
         ray,
-        |id| id == h.instance,
+        |id| id == closer.instance,
         |t, front_face, _| {
             if (t - t0).abs() <= LEAK_SAME_T * t0.abs() {
                 front |= front_face;

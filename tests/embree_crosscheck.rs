@@ -316,9 +316,11 @@ fn crosscheck_on_procedural_scenes_has_no_disagreements_and_meets_the_targets() 
             );
         }
         // Not vacuous: every class cast its rays, and many hit (the camera
-        // views see mostly the gaps of this sparse scene).
+        // views see mostly the gaps of this sparse scene). And the
+        // watertight kernel never slipped through an edge or vertex.
         for class in RayClass::ALL {
             let row = report.row(class, Kernel::Watertight).unwrap();
+            assert_eq!(row.raypick_leaks, 0, "{class:?}: {row:?}");
             assert!(row.rays >= 1400, "{class:?}: {} rays", row.rays);
             assert!(row.agree_hits >= 50, "{class:?}: {row:?}");
         }
