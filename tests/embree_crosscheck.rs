@@ -211,26 +211,24 @@ fn invalid_queries_and_an_empty_scene_give_no_hit() {
 }
 
 #[test]
-fn instances_with_mask_zero_are_left_out_as_raypick_never_hits_them() {
+fn removed_and_mask_zero_instances_are_left_out_and_ids_still_map() {
+    // Embree numbers its instances densely; ours keep gaps after removals
+    // and skip mask-0 instances (no raypick query can hit those).
     let mut scene = Scene::new();
     let m = scene.add_model(Model::new(icosphere(2, 1.0, Vec3::ZERO)));
-    let hidden = scene.add_instance(m, Affine3A::IDENTITY).unwrap();
+    let at = |z: f32| Affine3A::from_translation(Vec3::new(0.0, 0.0, z));
+    let removed = scene.add_instance(m, at(0.0)).unwrap();
+    let hidden = scene.add_instance(m, at(-5.0)).unwrap();
+    let seen = scene.add_instance(m, at(-10.0)).unwrap();
+    scene.remove_instance(removed).unwrap();
     scene.set_mask(hidden, 0).unwrap();
-    let seen = scene
-        .add_instance(m, Affine3A::from_translation(Vec3::new(0.0, 0.0, -5.0)))
-        .unwrap();
     let embree = EmbreeScene::from_scene(&scene);
     let ray = Ray::new(Vec3::new(0.1, 0.05, 10.0), Vec3::NEG_Z);
-    assert_eq!(
-        embree
-            .cast_ray(&ray, 0.0, f32::INFINITY)
-            .map(|h| h.instance),
-        Some(seen)
-    );
-    let r = scene
-        .cast_ray(&ray, &RayCastSettings::default())
-        .map(|h| h.instance);
-    assert_eq!(r, Some(seen));
+    let e = embree.cast_ray(&ray, 0.0, f32::INFINITY).unwrap();
+    let r = scene.cast_ray(&ray, &RayCastSettings::default()).unwrap();
+    assert_eq!((e.instance, e.triangle), (seen, r.triangle));
+    assert!((e.t - r.t).abs() < 1e-5 * r.t);
+    assert!(crosscheck(&scene, 200, 5).passed());
 }
 
 /// `f32::MIN_POSITIVE / 2` is a denormal unless the thread flushes to zero.
