@@ -8,7 +8,9 @@
 //! - [`RayClass::Camera`]: a perspective pixel grid from a camera framing the
 //!   scene's bounding sphere;
 //! - [`RayClass::Orthographic`]: orthographic pixel grids looking exactly
-//!   down `−z` and `+x` (axis-aligned rays, a known BVH trap, FACTS.md);
+//!   along `−z`, `+x` (from 2 scene radii), `−y` and `+z` (from 80: far,
+//!   yet within D/s ≤ 1e3 where Embree's f32 instance inverse stays close):
+//!   axis-aligned rays, a known BVH trap (FACTS.md);
 //! - [`RayClass::Edge`] / [`RayClass::Vertex`]: from random points on a
 //!   sphere around the scene, aimed exactly (in f64, rounded once) at a
 //!   random point of an edge shared by two triangles of a mesh, or at a
@@ -928,18 +930,21 @@ impl<'a> Targets<'a> {
                 let projection = Projection::Orthographic {
                     height: (2.1 * self.radius) as f32,
                 };
-                let mut rays = self.grid(
-                    self.center + DVec3::Z * 2.0 * self.radius,
-                    Vec3::Y,
-                    projection,
-                    n / 2,
-                );
-                rays.extend(self.grid(
-                    self.center - DVec3::X * 2.0 * self.radius,
-                    Vec3::Y,
-                    projection,
-                    n - n / 2,
-                ));
+                // Near and far views: far from the camera an origin lies
+                // within t·2⁻²³ of node faces, where axis-aligned rays
+                // once went wrong (FACTS.md, obvhs trap 1).
+                let views = [
+                    (DVec3::Z, 2.0, Vec3::Y),
+                    (DVec3::NEG_X, 2.0, Vec3::Y),
+                    (DVec3::Y, 80.0, Vec3::Z),
+                    (DVec3::NEG_Z, 80.0, Vec3::Y),
+                ];
+                let mut rays = Vec::with_capacity(n);
+                for (i, (axis, distance, up)) in views.into_iter().enumerate() {
+                    let count = n * (i + 1) / views.len() - n * i / views.len();
+                    let eye = self.center + axis * distance * self.radius;
+                    rays.extend(self.grid(eye, up, projection, count));
+                }
                 rays
             }
             RayClass::Edge => self.aimed_rays(n, rng, &self.shared_edges, |[a, b], s| {
