@@ -34,7 +34,11 @@ struct ReadmeDoctests;
 mod bounds;
 mod bvh;
 mod camera;
+#[cfg(feature = "embree")]
+pub mod crosscheck;
 mod default_scene;
+#[cfg(feature = "embree")]
+pub mod embree;
 mod hit;
 mod load;
 mod mesh;
@@ -54,6 +58,8 @@ pub use bounds::{Aabb, BoundingSphere};
 pub use bvh::BvhPreset;
 pub use camera::{Camera, CameraError, Projection};
 pub use default_scene::{default_scene, teapot_mesh, DEFAULT_TEAPOT_SUBDIVISIONS};
+#[cfg(feature = "embree")]
+pub use embree::EmbreeScene;
 pub use hit::{Hit, TangentFrame};
 pub use load::{
     load_scene, load_scene_from_bytes, Format, LoadError, LoadOptions, LoadTimings, LoadedScene,

@@ -5,6 +5,7 @@
 mod args;
 mod bench;
 mod cast;
+mod crosscheck_cmd;
 mod drag;
 mod json;
 mod pick;
@@ -34,6 +35,8 @@ enum Command {
     Scene(scene_cmd::SceneArgs),
     /// Pick at a pixel and turn the picked instance by a drag to another pixel.
     Drag(drag::DragArgs),
+    /// Compare raypick with Intel Embree on random, camera, edge- and vertex-aimed rays (feature `embree`).
+    Crosscheck(crosscheck_cmd::CrosscheckArgs),
     /// Measure every method on the scene ladder; write docs/bench.md and docs/bench.svg.
     Bench(bench::BenchArgs),
 }
@@ -74,6 +77,7 @@ pub fn run() -> ExitCode {
         Command::Scene(a) => scene_cmd::run(&a, &mut out),
         Command::Bench(a) => bench::run(&a, &mut out),
         Command::Drag(a) => drag::run(&a, &mut out),
+        Command::Crosscheck(a) => crosscheck_cmd::run(&a, &mut out),
     };
     let result = result.and_then(|()| out.flush().map_err(io_error));
     match result {
