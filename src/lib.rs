@@ -43,6 +43,7 @@ mod scene;
 mod teapot;
 mod trackball;
 mod triangle;
+mod view_space;
 pub mod workload;
 
 pub use bounds::{Aabb, BoundingSphere};
@@ -57,3 +58,4 @@ pub use scene::{Instance, InstanceId, ModelId, Scene, SceneError, Source};
 pub use teapot::{eval_patch, tessellate_teapot, TeapotMesh};
 pub use trackball::{rotate_about_origin, Trackball, TrackballDrag};
 pub use triangle::{moller_trumbore, watertight, ShearedRay, TriangleHit};
+pub use view_space::{pick_view_space, ViewSpaceFlavour};
