@@ -31,6 +31,7 @@
 #[doc = include_str!("../README.md")]
 struct ReadmeDoctests;
 
+pub mod accuracy;
 mod bounds;
 mod bvh;
 mod camera;
