@@ -12,8 +12,10 @@
 //!   the f32 transform taken as exact). The error is measured *on the mesh*:
 //!   the method's (triangle, u, v) is mapped to world space in f64, because
 //!   an f32 world point at 1e7 cannot be better than half an ulp, 0.5;
-//! - the misses among rays the reference hits, and the leaks (misses) among
-//!   edge- and vertex-aimed rays, which must all hit.
+//! - the misses among rays the reference hits, and the leaks among edge-
+//!   and vertex-aimed rays, which must all hit the near side: a ray that
+//!   slips between two triangles goes on to hit the far side from behind
+//!   (the mesh is closed and the eye outside), or misses.
 //!
 //! FACTS.md ("Precision far from the origin") has the figures this
 //! reproduces: what decides accuracy is whether the large translations
@@ -141,6 +143,10 @@ pub enum AccuracyError {
     /// rounds onto the target).
     #[error("building the camera")]
     Camera(#[source] CameraError),
+    /// Embree could not build the scene.
+    #[cfg(feature = "embree")]
+    #[error("building the Embree scene")]
+    Embree(#[source] crate::embree::EmbreeError),
     /// A chart could not be drawn or written.
     #[error("writing chart {path}")]
     Chart {
@@ -294,7 +300,7 @@ pub struct FarObject {
     /// ray itself and casts here.
     model_space: Scene,
     #[cfg(feature = "embree")]
-    embree: crate::EmbreeScene,
+    embree: crate::embree::EmbreeScene,
 }
 
 impl fmt::Debug for FarObject {
@@ -363,7 +369,11 @@ impl FarObject {
             distance,
             radius,
             #[cfg(feature = "embree")]
-            embree: crate::EmbreeScene::from_scene(&scene),
+            embree: crate::embree::EmbreeScene::try_new(
+                &scene,
+                crate::embree::EmbreeQuality::Medium,
+            )
+            .map_err(AccuracyError::Embree)?,
             scene,
             instance,
             mesh,
@@ -410,6 +420,20 @@ impl FarObject {
     pub fn error(&self, hit: &MethodHit, reference: &ReferenceHit) -> Option<f64> {
         let p = self.point_on_mesh(hit.triangle, hit.u as f64, hit.v as f64)?;
         Some(p.distance(reference.point) / self.radius as f64)
+    }
+
+    /// Whether `hit` is on the near side of the closed mesh as seen along
+    /// `ray`: its triangle (f64, world winding) faces against the ray. The
+    /// eye is outside, so a ray that slips between two triangles of the
+    /// near side goes on to the far side and meets a triangle from behind:
+    /// that is how a leak shows from outside (from inside it is a miss).
+    /// `false` for a triangle index out of range.
+    pub fn is_near_side(&self, hit: &MethodHit, ray: &Ray) -> bool {
+        let Some(&triangle) = self.mesh.triangles().get(hit.triangle as usize) else {
+            return false;
+        };
+        let [a, b, c] = self.world_corners(triangle);
+        (b - a).cross(c - a).dot(ray.direction.as_dvec3()) < 0.0
     }
 
     fn world_corners(&self, triangle: [u32; 3]) -> [DVec3; 3] {
@@ -663,11 +687,12 @@ pub struct AccuracyRow {
     pub misses: usize,
     /// Edge-aimed rays.
     pub edge_rays: usize,
-    /// Edge-aimed rays the method missed.
+    /// Edge-aimed rays that leaked: missed, or went through the near side
+    /// and hit the far side from behind ([`FarObject::is_near_side`]).
     pub edge_leaks: usize,
     /// Vertex-aimed rays.
     pub vertex_rays: usize,
-    /// Vertex-aimed rays the method missed.
+    /// Vertex-aimed rays that leaked (as for edges).
     pub vertex_leaks: usize,
 }
 
@@ -795,7 +820,11 @@ fn measure(
     let leaks = |aimed: &[Ray]| {
         aimed
             .iter()
-            .filter(|r| object.pick(method, r).is_none())
+            .filter(|r| {
+                object
+                    .pick(method, r)
+                    .is_none_or(|h| !object.is_near_side(&h, r))
+            })
             .count()
     };
     // Timing: a warm-up pass, then `repeats` passes; the median of the

@@ -194,6 +194,10 @@ fn the_table_reports_what_the_direct_measurement_shows() {
         "{text}"
     );
     assert!(wt.p99_error <= CORE_BOUND, "{text}");
+    // The leak columns see leaks: Möller–Trumbore is not watertight (5–13 %
+    // of aimed rays in the full run), so some of 160 aimed rays get through.
+    let mt = table.row(Method::RaypickMt, 1.0).expect("row");
+    assert!(mt.edge_leaks + mt.vertex_leaks > 0, "{text}");
     let inv = table.row(Method::F32Inverse, 1e7).expect("row");
     assert!(inv.misses > 0 || inv.p99_error > 1e-3, "{text}");
     let near = table.row(Method::F32Inverse, 1.0).expect("row");
