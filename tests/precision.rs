@@ -291,3 +291,35 @@ fn write_the_docs_charts() {
     )
     .expect("charts");
 }
+
+/// Embree moves rays into instances with its f32 inverse: it drifts like the
+/// f32-inverse method far from the origin (FACTS.md), and is as good as the
+/// core near it.
+#[cfg(feature = "embree")]
+#[test]
+fn embree_drifts_like_the_f32_inverse_far_from_the_origin() {
+    for (j, &d) in DISTANCES.iter().enumerate() {
+        let object = FarObject::new(d, 1.0, 3, 600 + j as u64).expect("valid");
+        let rays = object.disc_rays(100, 10);
+        let core = p99(&errors(&object, Method::RaypickWatertight, &rays).0);
+        let embree = p99(&errors(&object, Method::Embree, &rays).0);
+        let inverse = p99(&errors(&object, Method::F32Inverse, &rays).0);
+        if d <= 1.0 {
+            assert!(embree <= CORE_BOUND, "D/s={d}: {embree:e}");
+        }
+        if d >= 1e5 {
+            assert!(
+                embree > 10.0 * core.max(1e-7),
+                "D/s={d}: {embree:e} vs {core:e}"
+            );
+            // Same order of magnitude as our model of it (at 1e7 both miss
+            // some rays, and a miss counts as an infinite error).
+            if embree.is_finite() || inverse.is_finite() {
+                assert!(
+                    embree < 10.0 * inverse && inverse < 10.0 * embree,
+                    "D/s={d}: {embree:e} {inverse:e}"
+                );
+            }
+        }
+    }
+}
