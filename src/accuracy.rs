@@ -923,12 +923,19 @@ mod chart {
             Axis::Speed => r.median_ns,
             Axis::Distance => r.distance.max(1.0),
         };
-        let points = |m: Method| -> Vec<(f64, f64, f64)> {
+        // Each point's label: its D/s on the speed chart; on the distance
+        // chart the misses, when there are any (a miss has no error to draw).
+        let label = |r: &super::AccuracyRow| match axis {
+            Axis::Speed => format!("{:.0e}", r.distance),
+            Axis::Distance if r.misses > 0 => format!("{} of {} missed", r.misses, r.rays),
+            Axis::Distance => String::new(),
+        };
+        let points = |m: Method| -> Vec<(f64, f64, String)> {
             table
                 .rows
                 .iter()
                 .filter(|r| r.method == m && r.p99_error.is_finite())
-                .map(|r| (x_of(r), r.p99_error.max(ERROR_FLOOR), r.distance))
+                .map(|r| (x_of(r), r.p99_error.max(ERROR_FLOOR), label(r)))
                 .collect()
         };
         let x_range = log_range(table.rows.iter().map(x_of));
@@ -974,11 +981,9 @@ mod chart {
                 pts.iter()
                     .map(|&(x, y, _)| Circle::new((x, y), 4, color.filled())),
             )?;
-            if axis == Axis::Speed {
-                chart.draw_series(pts.iter().map(|&(x, y, d)| {
-                    Text::new(format!("{d:.0e}"), (x, y), ("sans-serif", 12).into_font())
-                }))?;
-            }
+            chart.draw_series(pts.iter().filter(|p| !p.2.is_empty()).map(|(x, y, text)| {
+                Text::new(text.clone(), (*x, *y), ("sans-serif", 12).into_font())
+            }))?;
         }
         chart
             .configure_series_labels()
