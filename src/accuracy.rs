@@ -267,6 +267,9 @@ fn ulp_neighbours(v: Vec3, k: i32) -> impl Iterator<Item = Vec3> {
     })
 }
 
+/// How far a candidate ray `(eye, direction)` passes from what it aims at.
+type Miss = Box<dyn Fn(DVec3, DVec3) -> f64>;
+
 /// f64 Möller–Trumbore without epsilon: `(t, u, v)` for `t ≥ 0`.
 fn mt64(o: DVec3, d: DVec3, [v0, v1, v2]: [DVec3; 3]) -> Option<(f64, f64, f64)> {
     let (e1, e2) = (v1 - v0, v2 - v0);
@@ -502,7 +505,7 @@ impl FarObject {
                 let n = d.cross(edge);
                 ((eye - p).dot(n) / n.length()).abs()
             };
-            (target, Box::new(miss) as Box<dyn Fn(DVec3, DVec3) -> f64>)
+            (target, Box::new(miss) as Miss)
         })
     }
 
@@ -515,19 +518,18 @@ impl FarObject {
             let vertex = corners[rng.below(3)];
             // Distance from the vertex to the ray's line.
             let miss = move |eye: DVec3, d: DVec3| (vertex - eye).cross(d).length() / d.length();
-            (vertex, Box::new(miss) as Box<dyn Fn(DVec3, DVec3) -> f64>)
+            (vertex, Box::new(miss) as Miss)
         })
     }
 
     /// Rays from the eye towards points chosen by `aim` on triangles facing
     /// the eye; `aim` also gives how far a candidate ray (eye, direction)
     /// passes from what it aims at.
-    #[allow(clippy::type_complexity)]
     fn aimed_rays(
         &self,
         n: usize,
         seed: u64,
-        mut aim: impl FnMut(&mut SplitMix, [DVec3; 3]) -> (DVec3, Box<dyn Fn(DVec3, DVec3) -> f64>),
+        mut aim: impl FnMut(&mut SplitMix, [DVec3; 3]) -> (DVec3, Miss),
     ) -> Vec<Ray> {
         let eye = self.camera.world_from_view().translation;
         let facing: Vec<[DVec3; 3]> = self

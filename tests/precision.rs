@@ -150,19 +150,21 @@ fn the_accuracy_reference_agrees_with_the_test_oracle() {
 
 #[test]
 fn aimed_rays_really_pass_at_edges_and_vertices() {
-    // The leak counts mean something only if the rays pass within f32
-    // rounding of an edge (one barycentric ≈ 0) or a vertex (two ≈ 0).
+    // The leak counts mean something only if the rays pass within the
+    // kernels' rounding of an edge (one barycentric ≈ 0) or a vertex (two ≈
+    // 0). Rounding one unit direction alone leaves ~2e-6 (barycentric) at
+    // this size; the ulp search gets below 1e-6 (median ~1e-8).
     for (j, &d) in DISTANCES.iter().enumerate() {
         let object = FarObject::new(d, 1.0, 3, 500 + j as u64).expect("valid");
         for ray in object.edge_rays(40, 3) {
             let h = oracle_best(&object, &ray).expect("edge rays hit in f64");
-            assert!(h.edge_distance < 1e-5, "D/s={d}: {h:?}");
+            assert!(h.edge_distance < 1e-6, "D/s={d}: {h:?}");
         }
         for ray in object.vertex_rays(40, 4) {
             let h = oracle_best(&object, &ray).expect("vertex rays hit in f64");
             let mut b = [h.u, h.v, 1.0 - h.u - h.v];
             b.sort_by(f64::total_cmp);
-            assert!(b[1] < 1e-5, "D/s={d}: {h:?}");
+            assert!(b[1] < 1e-6, "D/s={d}: {h:?}");
         }
     }
 }
