@@ -31,6 +31,7 @@
 #[doc = include_str!("../README.md")]
 struct ReadmeDoctests;
 
+pub mod accuracy;
 mod bounds;
 mod bvh;
 mod camera;
@@ -52,6 +53,7 @@ pub mod tangent_accuracy;
 mod teapot;
 mod trackball;
 mod triangle;
+mod view_space;
 pub mod workload;
 
 pub use bounds::{Aabb, BoundingSphere};
@@ -72,3 +74,4 @@ pub use tangent::{generate_tangents, orthonormal_frame, tangent_from_frame, Tang
 pub use teapot::{eval_patch, tessellate_teapot, TeapotMesh};
 pub use trackball::{rotate_about_origin, Trackball, TrackballDrag};
 pub use triangle::{moller_trumbore, watertight, ShearedRay, TriangleHit};
+pub use view_space::{pick_view_space, ViewSpaceFlavour};
