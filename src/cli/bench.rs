@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use clap::Args;
 use raypick::workload::{camera_rays, grid_scene, Workload};
-use raypick::{Kernel, Ray, RayCastSettings};
+use raypick::{pick_view_space, Kernel, Ray, RayCastSettings, ViewSpaceFlavour};
 use serde::Serialize;
 
 /// `raypick bench` arguments.
@@ -100,10 +100,36 @@ fn methods(w: &Workload) -> Vec<Method<'_>> {
         bytes_per_triangle: bytes,
         brute_force: false,
     };
-    vec![
+    let view = |name, flavour| Method {
+        name,
+        pick: Box::new(move |r: &Ray| pick_view_space(&w.scene, &w.camera, r, flavour).is_some()),
+        build_ms: 0.0,
+        bytes_per_triangle: 0.0,
+        brute_force: true,
+    };
+    #[allow(unused_mut)]
+    let mut methods = vec![
         engine("raypick-mt", Kernel::MollerTrumbore),
         engine("raypick-watertight", Kernel::Watertight),
-    ]
+        view("view-naive", ViewSpaceFlavour::Naive),
+        view("view-relative", ViewSpaceFlavour::CameraRelative),
+    ];
+    #[cfg(feature = "embree")]
+    if let Ok(embree) =
+        raypick::embree::EmbreeScene::try_new(&w.scene, raypick::embree::EmbreeQuality::Medium)
+    {
+        let b = embree.build_time();
+        let build_ms = (b.models + b.top).as_secs_f64() * 1e3;
+        let bytes_per_triangle = embree.bytes().map_or(f64::NAN, |b| b as f64 / tris);
+        methods.push(Method {
+            name: "embree",
+            pick: Box::new(move |r: &Ray| embree.cast_ray(r, 0.0, f32::INFINITY).is_some()),
+            build_ms,
+            bytes_per_triangle,
+            brute_force: false,
+        });
+    }
+    methods
 }
 
 /// Runs `bench`.
@@ -206,7 +232,7 @@ fn render_table(rows: &[Row], throughput: &[(usize, usize, (f64, f64, usize))]) 
             })
             .map_or(f64::NAN, |b| b.median_ns);
         s += &format!(
-            "| {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.1} | {:.1} |\n",
+            "| {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.1} | {} |\n",
             r.instances,
             r.triangles,
             r.method,
@@ -214,7 +240,33 @@ fn render_table(rows: &[Row], throughput: &[(usize, usize, (f64, f64, usize))]) 
             r.p99_ns,
             r.median_ns / base,
             r.build_ms,
-            r.bytes_per_triangle
+            if r.bytes_per_triangle > 0.0 {
+                format!("{:.1}", r.bytes_per_triangle)
+            } else {
+                "-".into()
+            }
+        );
+    }
+    s += "\n| instances | triangles/model | instanced triangles | speedup over view-relative | speedup over view-naive | raypick-watertight / embree |\n|---:|---:|---:|---:|---:|---:|\n";
+    let mut rungs: Vec<(usize, usize)> = rows.iter().map(|r| (r.instances, r.triangles)).collect();
+    rungs.dedup();
+    for (i, t) in rungs {
+        let median = |m: &str| {
+            rows.iter()
+                .find(|r| r.instances == i && r.triangles == t && r.method == m)
+                .map(|r| r.median_ns)
+        };
+        let ratio = |a: Option<f64>, b: Option<f64>| match (a, b) {
+            (Some(a), Some(b)) => format!("{:.2}", a / b),
+            _ => "-".into(),
+        };
+        let base = median("raypick-watertight");
+        s += &format!(
+            "| {i} | {t} | {} | {} | {} | {} |\n",
+            i * t,
+            ratio(median("view-relative"), base),
+            ratio(median("view-naive"), base),
+            ratio(base, median("embree"))
         );
     }
     s += "\n| instances | triangles/model | rays/s, 1 thread | rays/s, all threads | threads |\n|---:|---:|---:|---:|---:|\n";
