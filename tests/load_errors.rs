@@ -6,6 +6,7 @@
 //!
 //! A failed load cannot touch a caller's scene: loaders return a new
 //! `Scene` only on success, so there is nothing to test there.
+#![cfg(all(feature = "obj", feature = "gltf"))]
 
 mod load_support;
 
@@ -582,4 +583,34 @@ fn obj_missing_mtl_is_a_note_and_bad_indices_are_obj_errors() {
         load_obj("v 0 0 0\nv 1 0 0\nl 1 2\n").unwrap_err(),
         LoadError::NoGeometry { .. }
     ));
+}
+
+#[test]
+fn nodes_shared_by_many_parents_cannot_explode_the_walk() {
+    let mut doc = Doc::triangle();
+    // Node 0 holds the mesh; below it each level lists the next 8 times:
+    // 8^10 ≈ 10^9 paths without a single instance, unless the walk is bounded.
+    let mut nodes = vec![r#"{"mesh":0,"children":[1,1,1,1,1,1,1,1]}"#.to_string()];
+    nodes.extend((2..=10).map(|next| {
+        format!(
+            r#"{{"children":[{}]}}"#,
+            vec![next.to_string(); 8].join(",")
+        )
+    }));
+    nodes.push("{}".into());
+    doc.nodes = format!("[{}]", nodes.join(","));
+    let err = doc.load().unwrap_err();
+    assert!(
+        matches!(
+            err,
+            LoadError::TooLarge {
+                what: "node visits",
+                ..
+            }
+        ),
+        "{err}"
+    );
+    // Shared twice: two instances, both placed.
+    doc.nodes = r#"[{"children":[1,1]},{"mesh":0}]"#.into();
+    assert_eq!(doc.load().unwrap().scene.instances().count(), 2);
 }

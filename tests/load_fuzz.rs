@@ -4,6 +4,7 @@
 //! In memory (external glTF buffers embedded as data URIs first), so no
 //! case touches the disk. The seeds are real files from `../shared/models`;
 //! where the folder is absent the test prints a notice and passes.
+#![cfg(all(feature = "obj", feature = "gltf"))]
 
 mod load_support;
 

@@ -5,6 +5,7 @@
 //!
 //! The models are not part of the repository: where the folder is absent
 //! each test prints a notice and passes.
+#![cfg(all(feature = "obj", feature = "gltf"))]
 
 mod common;
 

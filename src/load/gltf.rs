@@ -222,6 +222,15 @@ struct Geometry {
     tangents: Option<usize>,
 }
 
+/// Where elements lie in a buffer view: `count` elements of `size` bytes
+/// from byte `offset`, `stride` apart (`None`: tightly packed).
+struct Layout {
+    offset: usize,
+    count: usize,
+    size: usize,
+    stride: Option<usize>,
+}
+
 /// An accessor's elements located in their buffer: element `i` is
 /// `bytes[i * stride..][..size]`, all in range (checked on construction).
 struct Elements<'b> {
@@ -270,6 +279,14 @@ impl<'a> Loader<'a> {
             Leave(usize),
         }
         let mut on_path = vec![false; document.nodes().len()];
+        // A node listed as the child of several parents (the specification
+        // forbids it, files do it) is visited once per path: bound the walk
+        // so repeated references cannot blow up exponentially.
+        let max_visits = document
+            .nodes()
+            .len()
+            .saturating_add(self.options.max_instances);
+        let mut visits = 0usize;
         let mut stack: Vec<Step> = scene
             .nodes()
             .map(|n| Step::Enter(n, DAffine3::IDENTITY))
@@ -289,6 +306,15 @@ impl<'a> Loader<'a> {
                 return Err(self.node_error(i, "is its own ancestor (cycle in `children`)".into()));
             }
             on_path[i] = true;
+            visits += 1;
+            if visits > max_visits {
+                return Err(LoadError::TooLarge {
+                    path: self.path.to_owned(),
+                    what: "node visits",
+                    count: visits,
+                    limit: max_visits,
+                });
+            }
             let world = parent * local_transform(&node);
             if !world.is_finite() {
                 return Err(self.node_error(i, "transform is not finite".into()));
@@ -514,7 +540,15 @@ impl<'a> Loader<'a> {
             .collect();
         let index = match &indices {
             Some(a) => self.read_indices(a, &format!("{label} indices"))?,
-            None => (0..n as u32).collect(),
+            None => {
+                let n = u32::try_from(n).map_err(|_| LoadError::TooLarge {
+                    path: self.path.to_owned(),
+                    what: "vertices",
+                    count: n,
+                    limit: u32::MAX as usize,
+                })?;
+                (0..n).collect()
+            }
         };
         let triangles = triangulate(mode, &index);
         let on_error = mesh_error(self.path, &label);
@@ -660,19 +694,21 @@ impl<'a> Loader<'a> {
         }
     }
 
-    /// Locates `count` elements of `size` bytes at `offset` in `view`, with
-    /// `stride` between them, checking every bound (with overflow checks)
-    /// before any element is read.
+    /// Locates the elements `layout` describes in `view`, checking every
+    /// bound (with overflow checks) before any element is read.
     fn elements(
         &self,
         accessor: &Accessor,
         used_by: &str,
         view: ::gltf::buffer::View,
-        offset: usize,
-        count: usize,
-        size: usize,
-        stride: Option<usize>,
+        layout: Layout,
     ) -> Result<Elements<'_>, LoadError> {
+        let Layout {
+            offset,
+            count,
+            size,
+            stride,
+        } = layout;
         let err = |what: String| self.accessor_error(accessor, used_by, what);
         let buffer = self.buffer(view.buffer().index())?;
         let view_bytes = view
@@ -733,15 +769,13 @@ impl<'a> Loader<'a> {
         let mut out = match accessor.view() {
             Some(view) => {
                 let stride = view.stride();
-                let e = self.elements(
-                    accessor,
-                    used_by,
-                    view,
-                    accessor.offset(),
+                let layout = Layout {
+                    offset: accessor.offset(),
                     count,
                     size,
                     stride,
-                )?;
+                };
+                let e = self.elements(accessor, used_by, view, layout)?;
                 (0..e.count).map(|i| decode(e.get(i))).collect()
             }
             None => vec![zero; count],
@@ -757,25 +791,22 @@ impl<'a> Loader<'a> {
             }
             let indices = sparse.indices();
             let index_size = indices.index_type().size();
-            let at = self.elements(
-                accessor,
-                used_by,
-                indices.view(),
-                indices.offset(),
-                n,
-                index_size,
-                None,
-            )?;
+            // Sparse indices and values are tightly packed (no stride).
+            let layout = Layout {
+                offset: indices.offset(),
+                count: n,
+                size: index_size,
+                stride: None,
+            };
+            let at = self.elements(accessor, used_by, indices.view(), layout)?;
             let values = sparse.values();
-            let values = self.elements(
-                accessor,
-                used_by,
-                values.view(),
-                values.offset(),
-                n,
+            let layout = Layout {
+                offset: values.offset(),
+                count: n,
                 size,
-                None,
-            )?;
+                stride: None,
+            };
+            let values = self.elements(accessor, used_by, values.view(), layout)?;
             for j in 0..n {
                 let target = unsigned(at.get(j)) as usize;
                 let slot = out.get_mut(target).ok_or_else(|| {

@@ -240,7 +240,9 @@ pub enum LoadError {
     TooLarge {
         /// The file.
         path: PathBuf,
-        /// `vertices`, `triangles` or `instances`.
+        /// `vertices`, `triangles`, `instances` or `node visits` (glTF nodes
+        /// referenced from several parents, bounded by node count plus
+        /// [`LoadOptions::max_instances`]).
         what: &'static str,
         /// The count the file asks for (at least).
         count: usize,
@@ -423,6 +425,7 @@ fn describe(source: Source, entry: Option<usize>) -> String {
     }
 }
 
+#[cfg_attr(not(any(feature = "obj", feature = "gltf")), allow(dead_code))]
 /// Running totals checked against the [`LoadOptions`] limits before memory
 /// is committed.
 struct Budget<'a> {
@@ -433,6 +436,7 @@ struct Budget<'a> {
     instances: usize,
 }
 
+#[cfg_attr(not(any(feature = "obj", feature = "gltf")), allow(dead_code))]
 impl<'a> Budget<'a> {
     fn new(path: &'a Path, options: &'a LoadOptions) -> Self {
         Self {
@@ -481,6 +485,7 @@ impl<'a> Budget<'a> {
     }
 }
 
+#[cfg_attr(not(any(feature = "obj", feature = "gltf")), allow(dead_code))]
 fn mesh_error<'p>(path: &'p Path, mesh: &str) -> impl Fn(MeshError) -> LoadError + 'p {
     let mesh = mesh.to_owned();
     move |source| LoadError::Mesh {
