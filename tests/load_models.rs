@@ -314,3 +314,55 @@ fn obj_models_are_identity_instances_in_tobj_order() {
     };
     assert_eq!(bunny.scene.models()[0].mesh().positions().len(), 34_834);
 }
+
+#[test]
+fn attributes_match_the_manifest() {
+    // TANGENT handedness as supplied: w = −1 on 80 (NormalTangentMirrorTest)
+    // and 82 (WaterBottle) vertices.
+    for (file, mirrored) in [
+        (
+            "gltf/NormalTangentMirrorTest/NormalTangentMirrorTest.glb",
+            80,
+        ),
+        ("gltf/WaterBottle/WaterBottle.gltf", 82),
+    ] {
+        let Some(loaded) = load(file) else { return };
+        let mesh = only_model(&loaded.scene);
+        let tangents = mesh.tangents().expect("TANGENT");
+        assert_eq!(
+            tangents.iter().filter(|t| t.w < 0.0).count(),
+            mirrored,
+            "{file}"
+        );
+        assert!(mesh.normals().is_some() && mesh.uvs().is_some(), "{file}");
+    }
+    // No tangents supplied.
+    let Some(loaded) = load("gltf/NormalTangentTest/NormalTangentTest.glb") else {
+        return;
+    };
+    let mesh = only_model(&loaded.scene);
+    assert!(mesh.tangents().is_none() && mesh.normals().is_some() && mesh.uvs().is_some());
+    // Four of five primitives carry TEXCOORD_0.
+    let Some(loaded) = load("gltf/TextureCoordinateTest/TextureCoordinateTest.glb") else {
+        return;
+    };
+    let with_uvs = loaded
+        .scene
+        .models()
+        .iter()
+        .filter(|m| m.mesh().uvs().is_some())
+        .count();
+    assert_eq!((with_uvs, loaded.scene.models().len()), (4, 5));
+    // Spot: separate position and UV indices unified, 2,930 v / 3,225 vt.
+    let Some(loaded) = load("obj/spot/spot_triangulated.obj") else {
+        return;
+    };
+    let mesh = only_model(&loaded.scene);
+    assert_eq!(mesh.positions().len(), 3_225);
+    assert!(mesh.uvs().is_some());
+}
+
+fn only_model(scene: &Scene) -> &raypick::Mesh {
+    assert_eq!(scene.models().len(), 1);
+    scene.models()[0].mesh()
+}
