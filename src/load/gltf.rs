@@ -19,6 +19,9 @@
 //! - POSITION, NORMAL, TEXCOORD_n, TANGENT in any component type glTF or
 //!   KHR_mesh_quantization allows (normalized integers as the specification
 //!   maps them), sparse or not; u8/u16/u32 indices or none.
+//! - UVs are the file's `TEXCOORD_n` as stored: KHR_texture_transform
+//!   belongs to a material's texture reference, not to the mesh, and is not
+//!   applied.
 //! - `extensionsRequired` that do not change geometry (materials, textures,
 //!   lights, KHR_texture_transform) are accepted; compressed geometry
 //!   (Draco, meshopt) is [`LoadError::Unsupported`].

@@ -109,7 +109,8 @@ impl Format {
 pub struct LoadTimings {
     /// Reading and decoding the file into meshes and placements.
     pub parse: Duration,
-    /// Building every model's BVH, bounds and the instances.
+    /// Building every model's BVH and bounds, adding the instances and
+    /// building the top-level BVH.
     pub build: Duration,
 }
 
@@ -121,7 +122,9 @@ pub struct LoadedScene {
     /// [`Source::Model`]`{ model: k }`. glTF: one model per mesh primitive
     /// reached from the scene, shared by every instance of it; one instance
     /// per (node, primitive) and per EXT_mesh_gpu_instancing entry, with
-    /// [`Source::Gltf`].
+    /// [`Source::Gltf`]. Instance ids follow the file: glTF nodes depth
+    /// first from the scene's roots in listed order, then primitives, then
+    /// instancing entries.
     pub scene: Scene,
     /// Things skipped or changed, one line each (e.g. `mesh 1 'lines'
     /// primitive 0: mode LINES skipped`, `CornellBox.mtl: missing`).
