@@ -109,7 +109,8 @@ impl Format {
 pub struct LoadTimings {
     /// Reading and decoding the file into meshes and placements.
     pub parse: Duration,
-    /// Building every model's BVH, bounds and the instances.
+    /// Building every model's BVH and bounds, adding the instances and
+    /// building the top-level BVH.
     pub build: Duration,
 }
 
@@ -121,7 +122,9 @@ pub struct LoadedScene {
     /// [`Source::Model`]`{ model: k }`. glTF: one model per mesh primitive
     /// reached from the scene, shared by every instance of it; one instance
     /// per (node, primitive) and per EXT_mesh_gpu_instancing entry, with
-    /// [`Source::Gltf`].
+    /// [`Source::Gltf`]. Instance ids follow the file: glTF nodes depth
+    /// first from the scene's roots in listed order, then primitives, then
+    /// instancing entries.
     pub scene: Scene,
     /// Things skipped or changed, one line each (e.g. `mesh 1 'lines'
     /// primitive 0: mode LINES skipped`, `CornellBox.mtl: missing`).
@@ -240,7 +243,9 @@ pub enum LoadError {
     TooLarge {
         /// The file.
         path: PathBuf,
-        /// `vertices`, `triangles` or `instances`.
+        /// `vertices`, `triangles`, `instances` or `node visits` (glTF nodes
+        /// referenced from several parents, bounded by node count plus
+        /// [`LoadOptions::max_instances`]).
         what: &'static str,
         /// The count the file asks for (at least).
         count: usize,
@@ -423,6 +428,7 @@ fn describe(source: Source, entry: Option<usize>) -> String {
     }
 }
 
+#[cfg_attr(not(any(feature = "obj", feature = "gltf")), allow(dead_code))]
 /// Running totals checked against the [`LoadOptions`] limits before memory
 /// is committed.
 struct Budget<'a> {
@@ -433,6 +439,7 @@ struct Budget<'a> {
     instances: usize,
 }
 
+#[cfg_attr(not(any(feature = "obj", feature = "gltf")), allow(dead_code))]
 impl<'a> Budget<'a> {
     fn new(path: &'a Path, options: &'a LoadOptions) -> Self {
         Self {
@@ -481,6 +488,7 @@ impl<'a> Budget<'a> {
     }
 }
 
+#[cfg_attr(not(any(feature = "obj", feature = "gltf")), allow(dead_code))]
 fn mesh_error<'p>(path: &'p Path, mesh: &str) -> impl Fn(MeshError) -> LoadError + 'p {
     let mesh = mesh.to_owned();
     move |source| LoadError::Mesh {
