@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use glam::{Affine3A, DAffine3, DVec3, Quat, Vec3};
-use raypick::{Backfaces, InstanceId, Mesh, Ray, RayCastSettings, Scene};
+use raypick::{Backfaces, Hit, InstanceId, Mesh, Ray, RayCastSettings, Scene};
 
 /// splitmix64: small, seeded, reproducible.
 pub struct Rng(pub u64);
@@ -128,6 +128,27 @@ pub struct OracleHit {
     /// Smallest barycentric: near 0 means the ray passes near an edge.
     pub edge_distance: f64,
     pub front_face: bool,
+    /// World distance from the hit point to the nearest edge of its triangle
+    /// (in the plane: smallest barycentric times that corner's height).
+    pub edge_gap: f64,
+    /// How far (world units) f32 rounding may move the engine's hit point
+    /// along the plane: see [`slack`].
+    pub slack: f64,
+    /// `|direction|`, to turn `t` differences into world distances.
+    pub speed: f64,
+}
+
+impl OracleHit {
+    /// The ray passes within `slack` of an edge: f32 rounding may decide
+    /// which side, or whether it hits at all.
+    pub fn near_edge(&self) -> bool {
+        self.edge_gap < self.slack
+    }
+
+    /// Whether an engine `t` is this hit's, within `slack` of world distance.
+    pub fn same_t(&self, t: f32) -> bool {
+        (t as f64 - self.t).abs() * self.speed <= self.slack
+    }
 }
 
 /// f64 Möller–Trumbore, no epsilon. Returns (t, u, v, det).
@@ -158,6 +179,43 @@ pub fn world_corners(scene: &Scene, id: InstanceId, triangle: u32) -> [DVec3; 3]
     mesh.triangle_positions(triangle as usize).map(|p| m.transform_point3(p.as_dvec3()))
 }
 
+/// The tie tolerance: [`TIE`] of the larger of the hit distance and the
+/// scene's coordinate magnitude is how far (world units) f32 rounding may
+/// move the engine's hit point; see [`slack`].
+pub const TIE: f64 = 1e-5;
+
+/// How far (world units) the engine's hit point may slide along the
+/// triangle's plane from the f64 one, for a hit at world distance
+/// `distance` on a plane at angle θ to the ray (`cos = |cos θ|`) in a scene
+/// whose coordinates (ray origin and vertices) reach `magnitude`:
+/// `TIE · max(distance, magnitude) · max(1, 0.1 / cos)`.
+///
+/// Why: the engine rounds the ray into model space (`L⁻¹·(o − T)`, `L⁻¹·d`,
+/// each a few ε of `magnitude` and of `distance`, times the transform's
+/// condition number) and tests in f32; a perturbation δ of the ray moves the
+/// hit by δ / cos θ along the plane. `TIE` = 1e-5 ≈ 84 ε leaves room for a
+/// condition number of about 20 (Rng::transform's scales 0.2–3 with shear);
+/// below cos θ = 0.1 (84° from the normal) the tolerance widens as 1 / cos θ
+/// (a seed found a same-triangle hit at cos θ = 0.0017 with `t` off by
+/// 2.7e-5 relative, 4.6e-8 / cos θ).
+pub fn slack(distance: f64, magnitude: f64, cos: f64) -> f64 {
+    TIE * distance.max(magnitude) * (0.1 / cos).max(1.0)
+}
+
+/// World distance from the point of barycentrics `(1 − u − v, u, v)` to the
+/// nearest edge of the triangle, and `|cos θ|` of a direction `d` with its
+/// normal.
+fn edge_gap_and_cos([a, b, c]: [DVec3; 3], u: f64, v: f64, d: DVec3) -> (f64, f64) {
+    let n = (b - a).cross(c - a);
+    let area2 = n.length();
+    // Height over edge i (opposite corner i) = 2·area / |edge i|.
+    let gap = [(1.0 - u - v, c - b), (u, a - c), (v, b - a)]
+        .iter()
+        .map(|&(w, e)| w * area2 / e.length())
+        .fold(f64::INFINITY, f64::min);
+    (gap, (n.dot(d) / (area2 * d.length())).abs())
+}
+
 /// Every hit of the ray on every live instance, sorted by (t, instance,
 /// triangle), honouring t range, mask, backfaces and `filter`.
 pub fn oracle_all(
@@ -166,59 +224,284 @@ pub fn oracle_all(
     settings: &RayCastSettings,
     filter: impl Fn(InstanceId) -> bool,
 ) -> Vec<OracleHit> {
-    let o = ray.origin.as_dvec3();
-    let d = ray.direction.as_dvec3();
-    let mut hits = Vec::new();
-    for (id, inst) in scene.instances() {
-        if inst.mask & settings.mask == 0 || !filter(id) {
-            continue;
+    WorldTriangles::new(scene).all(ray, settings, filter)
+}
+
+/// One triangle of one instance in world space (f64), with its f64 box.
+#[derive(Clone, Copy, Debug)]
+pub struct WorldTriangle {
+    pub instance: InstanceId,
+    pub triangle: u32,
+    pub mask: u32,
+    pub corners: [DVec3; 3],
+    pub min: DVec3,
+    pub max: DVec3,
+}
+
+/// Every triangle of every live instance of a scene, in world space, f64:
+/// the brute-force oracle with the world corners computed once, so that many
+/// rays over a large scene stay affordable. Each triangle is still tested
+/// (no hierarchy): a cheap f64 line/box test rejects first, then [`mt64`].
+///
+/// The box test cannot reject a hit `mt64` reports: `mt64` reports a point
+/// within a few f64 ulps (1e-16 relative) of the triangle, and each box is
+/// padded by `1e-9` of its largest coordinate magnitude (plus 1e-300 so a
+/// box at the origin has some pad), far more than that.
+pub struct WorldTriangles {
+    /// In (instance, triangle) order.
+    pub tris: Vec<WorldTriangle>,
+    /// Largest |coordinate| of any world corner.
+    pub magnitude: f64,
+}
+
+impl WorldTriangles {
+    /// The world triangles of `scene`'s live instances (masks as they are now).
+    pub fn new(scene: &Scene) -> Self {
+        let mut tris = Vec::new();
+        let mut magnitude = 0.0f64;
+        for (id, inst) in scene.instances() {
+            let n = scene.model(inst.model).expect("model").mesh().triangles().len();
+            for triangle in 0..n as u32 {
+                let corners = world_corners(scene, id, triangle);
+                let min = corners[0].min(corners[1]).min(corners[2]);
+                let max = corners[0].max(corners[1]).max(corners[2]);
+                let big = min.abs().max(max.abs()).max_element();
+                magnitude = magnitude.max(big);
+                let pad = DVec3::splat(big * 1e-9 + 1e-300);
+                tris.push(WorldTriangle { instance: id, triangle, mask: inst.mask, corners, min: min - pad, max: max + pad });
+            }
         }
-        let n = scene.model(inst.model).unwrap().mesh().triangles().len();
-        for tri in 0..n as u32 {
-            let c = world_corners(scene, id, tri);
-            if let Some((t, u, v, det)) = mt64(o, d, c) {
+        Self { tris, magnitude }
+    }
+
+    /// The world corners of (instance, triangle).
+    pub fn corners(&self, instance: InstanceId, triangle: u32) -> Option<[DVec3; 3]> {
+        let i = self.tris.binary_search_by_key(&(instance, triangle), |w| (w.instance, w.triangle)).ok()?;
+        Some(self.tris[i].corners)
+    }
+
+    /// [`slack`] for a hit at `t` on a plane at `cos` to `ray`.
+    pub fn slack(&self, ray: &Ray, t: f64, cos: f64) -> f64 {
+        let d = ray.direction.as_dvec3();
+        let magnitude = self.magnitude.max(ray.origin.abs().max_element() as f64);
+        slack(t.abs() * d.length(), magnitude, cos)
+    }
+
+    /// Every hit of the ray, sorted by (t, instance, triangle), honouring t
+    /// range, mask, backfaces and `filter` (the same contract as
+    /// [`oracle_all`]).
+    pub fn all(&self, ray: &Ray, settings: &RayCastSettings, filter: impl Fn(InstanceId) -> bool) -> Vec<OracleHit> {
+        let o = ray.origin.as_dvec3();
+        let d = ray.direction.as_dvec3();
+        let mut hits = Vec::new();
+        for w in &self.tris {
+            if w.mask & settings.mask == 0 || !line_meets_box(o, d, w.min, w.max) || !filter(w.instance) {
+                continue;
+            }
+            if let Some((t, u, v, det)) = mt64(o, d, w.corners) {
                 let front_face = det > 0.0;
-                if t < settings.t_min as f64 || t > settings.t_max as f64 {
+                // NaN t_min / t_max: no t passes (the engine's contract too).
+                if !(t >= settings.t_min as f64 && t <= settings.t_max as f64) {
                     continue;
                 }
                 if settings.backfaces == Backfaces::Cull && !front_face {
                     continue;
                 }
+                let (edge_gap, cos) = edge_gap_and_cos(w.corners, u, v, d);
                 hits.push(OracleHit {
-                    instance: id,
-                    triangle: tri,
+                    instance: w.instance,
+                    triangle: w.triangle,
                     t,
                     u,
                     v,
                     edge_distance: u.min(v).min(1.0 - u - v),
                     front_face,
+                    edge_gap,
+                    slack: self.slack(ray, t, cos),
+                    speed: d.length(),
                 });
             }
         }
+        hits.sort_by(|a, b| a.t.total_cmp(&b.t).then((a.instance, a.triangle).cmp(&(b.instance, b.triangle))));
+        hits
     }
-    hits.sort_by(|a, b| a.t.total_cmp(&b.t).then((a.instance, a.triangle).cmp(&(b.instance, b.triangle))));
-    hits
+
+    /// Whether an engine hit lies within its slack of an edge of its own
+    /// triangle (by the engine's barycentrics on the f64 world corners).
+    pub fn engine_near_edge(&self, ray: &Ray, hit: &Hit) -> bool {
+        let Some(c) = self.corners(hit.instance, hit.triangle) else {
+            return false;
+        };
+        let (gap, cos) = edge_gap_and_cos(c, hit.u as f64, hit.v as f64, ray.direction.as_dvec3());
+        gap < self.slack(ray, hit.t as f64, cos)
+    }
+
+    /// The closest-hit check: [`agrees`], plus the tie `agrees` cannot see:
+    /// the engine hits within its slack of an edge that the f64 ray passes
+    /// just outside of.
+    pub fn check_closest(&self, ray: &Ray, engine: Option<&Hit>, oracle: &[OracleHit]) -> Result<(), String> {
+        match engine {
+            Some(h) if oracle.is_empty() && self.engine_near_edge(ray, h) => Ok(()),
+            _ => agrees(engine.map(|h| (h.instance, h.triangle, h.t)), oracle),
+        }
+    }
+
+    /// Whether the engine's all-hits list agrees with the oracle's: the
+    /// engine list is sorted by (t, instance, triangle) with no repeated
+    /// triangle; each engine hit is an oracle hit with the same `t` (within
+    /// its slack), except engine hits near an edge, where f32 rounding
+    /// decides; each oracle hit the engine lacks is near an edge; and the
+    /// engine's order is the oracle's up to ties (hits whose `t` differ by
+    /// less than their slack).
+    pub fn check_all(&self, ray: &Ray, engine: &[Hit], oracle: &[OracleHit]) -> Result<(), String> {
+        for w in engine.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            if (a.t, a.instance, a.triangle) >= (b.t, b.instance, b.triangle) {
+                return Err(format!("engine list out of order or repeated: {a:?} then {b:?}"));
+            }
+        }
+        let mut latest: Option<&OracleHit> = None;
+        for h in engine {
+            match oracle.iter().find(|o| o.instance == h.instance && o.triangle == h.triangle) {
+                Some(o) => {
+                    if !o.same_t(h.t) {
+                        return Err(format!("t {} vs oracle {o:?}", h.t));
+                    }
+                    if let Some(l) = latest {
+                        if o.t < l.t && (l.t - o.t) * o.speed > o.slack.max(l.slack) {
+                            return Err(format!("order differs from the oracle: {o:?} after {l:?}"));
+                        }
+                    }
+                    if latest.is_none_or(|l| o.t > l.t) {
+                        latest = Some(o);
+                    }
+                }
+                None if self.engine_near_edge(ray, h) => {}
+                None => return Err(format!("engine hit {h:?} not in the oracle {oracle:?}")),
+            }
+        }
+        for o in oracle {
+            if !o.near_edge() && !engine.iter().any(|h| h.instance == o.instance && h.triangle == o.triangle) {
+                return Err(format!("engine lacks oracle hit {o:?}"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Whether the line `o + t·d` (any t) meets the closed box `[min, max]`, in
+/// f64. A zero direction component is handled exactly (the origin must lie
+/// in that slab), so axis-aligned rays need no reciprocal of 0.
+pub fn line_meets_box(o: DVec3, d: DVec3, min: DVec3, max: DVec3) -> bool {
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for k in 0..3 {
+        if d[k] == 0.0 {
+            if o[k] < min[k] || o[k] > max[k] {
+                return false;
+            }
+        } else {
+            let (a, b) = ((min[k] - o[k]) / d[k], (max[k] - o[k]) / d[k]);
+            lo = lo.max(a.min(b));
+            hi = hi.min(a.max(b));
+        }
+    }
+    lo <= hi
+}
+
+/// Euclidean distance from `p` to the closed triangle `tri` (f64): the
+/// plane distance when `p` projects inside, else the distance to the
+/// nearest edge segment. A degenerate triangle degrades to its segments.
+pub fn distance_to_triangle(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
+    let seg = |a: DVec3, b: DVec3| {
+        let ab = b - a;
+        let l = ab.length_squared();
+        let s = if l > 0.0 { ((p - a).dot(ab) / l).clamp(0.0, 1.0) } else { 0.0 };
+        p.distance(a + ab * s)
+    };
+    let edges = seg(a, b).min(seg(b, c)).min(seg(c, a));
+    let n = (b - a).cross(c - a);
+    let nn = n.length_squared();
+    if nn == 0.0 {
+        return edges;
+    }
+    // Inside test of the projection: the three sub-triangle normals agree
+    // with n. Then the distance is the plane distance, else an edge's.
+    let inside = [(a, b), (b, c), (c, a)].iter().all(|&(x, y)| (y - x).cross(p - x).dot(n) >= 0.0);
+    if inside {
+        (p - a).dot(n).abs() / nn.sqrt()
+    } else {
+        edges
+    }
+}
+
+/// A UV sphere of `segments` × `rings` quads (poles as triangle fans), of
+/// `radius` about `center`, counter-clockwise from outside, with analytic
+/// normals, UVs `s = φ / 2π`, `t = θ / π` (θ from the +z pole) and tangents
+/// `∂P/∂s` (unit; at the poles the limit along the vertex's meridian
+/// direction) with `w` chosen so that `w · cross(n, tangent)` points along
+/// `∂P/∂t` (glTF convention). The seam is duplicated (s = 0 and s = 1), so
+/// the mesh is closed in position but not in index: use [`icosphere`] for
+/// watertightness. Triangles: `2 · segments · (rings − 1)`.
+pub fn uv_sphere(segments: u32, rings: u32, radius: f32, center: Vec3) -> Mesh {
+    use std::f64::consts::{PI, TAU};
+    let (mut positions, mut normals, mut uvs, mut tangents) = (vec![], vec![], vec![], vec![]);
+    for r in 0..=rings {
+        let theta = PI * r as f64 / rings as f64;
+        for s in 0..=segments {
+            let phi = TAU * s as f64 / segments as f64;
+            let n = DVec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos());
+            positions.push((n * radius as f64 + center.as_dvec3()).as_vec3());
+            normals.push(n.as_vec3());
+            uvs.push(glam::Vec2::new(s as f32 / segments as f32, r as f32 / rings as f32));
+            // ∂P/∂φ ∝ (−sin φ, cos φ, 0); ∂P/∂θ ∝ (cos θ cos φ, cos θ sin φ, −sin θ).
+            let ds = DVec3::new(-phi.sin(), phi.cos(), 0.0);
+            let dt = DVec3::new(theta.cos() * phi.cos(), theta.cos() * phi.sin(), -theta.sin());
+            let w = if n.cross(ds).dot(dt) >= 0.0 { 1.0 } else { -1.0 };
+            tangents.push(ds.as_vec3().extend(w));
+        }
+    }
+    let row = segments + 1;
+    let mut tris = Vec::new();
+    for r in 0..rings {
+        for s in 0..segments {
+            let (a, b) = (r * row + s, r * row + s + 1);
+            let (c, d) = (a + row, b + row);
+            // Outward winding: from the +z pole downward with φ increasing,
+            // (a, c, d) turns counter-clockwise seen from outside.
+            if r != 0 {
+                tris.push([a, c, b]);
+            }
+            if r != rings - 1 {
+                tris.push([b, c, d]);
+            }
+        }
+    }
+    Mesh::new(positions, tris)
+        .and_then(|m| m.with_normals(normals))
+        .and_then(|m| m.with_uvs(uvs))
+        .and_then(|m| m.with_tangents(tangents))
+        .expect("uv sphere is valid")
 }
 
 /// Whether the engine's closest hit (instance, triangle, t) agrees with the
-/// oracle. A *tie* is accepted: the oracle's best and the engine's answer
-/// are within `1e-5` relative in `t`, and the engine's triangle is one the
-/// oracle also hits, or the oracle's best lies within `1e-5` (barycentric) of
-/// an edge, where f32 rounding decides which side the ray passes.
+/// oracle: the same triangle with the same `t` (within the oracle hit's
+/// slack), or a *tie*: the engine's `t` is the oracle's best within its slack
+/// and the engine's triangle is one the oracle also hits (two surfaces at
+/// one distance: a shared edge or vertex, coincident copies), or the oracle's
+/// best is near an edge, where f32 rounding decides which side the ray
+/// passes. A miss is a tie only when every oracle hit is near an edge.
 pub fn agrees(engine: Option<(InstanceId, u32, f32)>, oracle: &[OracleHit]) -> Result<(), String> {
-    let near_edge = |h: &OracleHit| h.edge_distance < 1e-5;
     match (engine, oracle.first()) {
         (None, None) => Ok(()),
-        (None, Some(best)) if near_edge(best) && oracle.iter().all(near_edge) => Ok(()),
+        (None, Some(_)) if oracle.iter().all(OracleHit::near_edge) => Ok(()),
         (None, Some(best)) => Err(format!("engine missed, oracle hit {best:?}")),
         (Some(e), None) => Err(format!("engine hit {e:?}, oracle missed")),
         (Some((inst, tri, t)), Some(best)) => {
-            let rel = (t as f64 - best.t).abs() / best.t.abs().max(1e-30);
             if inst == best.instance && tri == best.triangle {
-                return if rel <= 1e-5 { Ok(()) } else { Err(format!("t {t} vs {}", best.t)) };
+                return if best.same_t(t) { Ok(()) } else { Err(format!("t {t} vs {best:?}")) };
             }
-            let tie = rel <= 1e-5
-                && (oracle.iter().any(|h| h.instance == inst && h.triangle == tri) || near_edge(best));
+            let tie = best.same_t(t)
+                && (oracle.iter().any(|h| h.instance == inst && h.triangle == tri) || best.near_edge());
             if tie {
                 Ok(())
             } else {
@@ -226,4 +509,28 @@ pub fn agrees(engine: Option<(InstanceId, u32, f32)>, oracle: &[OracleHit]) -> R
             }
         }
     }
+}
+
+/// How far (f64, world units) `hit.point` may lie from the f64 world
+/// triangle it names, and the distance itself.
+///
+/// The engine forms the point as the f64 barycentric mix of the model-space
+/// corners, rounded once to f32 (½ ulp of `|p_local|`), then transformed by
+/// the f32 affine map (≤ 2ε·(‖L‖·|p_local| + |T|) per component: three
+/// products, three sums, each rounded by ε/2); its weights come from the
+/// kernel with `u + v ≤ 1 + 2ε` (the watertight kernel divides by the
+/// determinant), which moves the point off the triangle by ≤ 2ε of its
+/// size. With `s = |T|∞ + ‖L‖∞·max|local corner|∞` every term is below
+/// 2ε·s per component, below 5ε·s·√3 < 9ε·s in all: the tolerance is
+/// 16ε·s.
+pub fn point_error(scene: &Scene, hit: &Hit) -> (f64, f64) {
+    let inst = scene.instance(hit.instance).expect("live");
+    let mesh = scene.model(inst.model).expect("model").mesh();
+    let local = mesh.triangle_positions(hit.triangle as usize);
+    let m = inst.world_from_local.matrix3;
+    let norm = [m.row(0), m.row(1), m.row(2)].iter().map(|r| r.abs().element_sum()).fold(0.0f32, f32::max);
+    let biggest = local.iter().map(|p| p.abs().max_element()).fold(0.0f32, f32::max);
+    let s = inst.world_from_local.translation.abs().max_element() as f64 + norm as f64 * biggest as f64;
+    let distance = distance_to_triangle(hit.point.as_dvec3(), world_corners(scene, hit.instance, hit.triangle));
+    (distance, 16.0 * f32::EPSILON as f64 * s)
 }
