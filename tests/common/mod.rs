@@ -326,23 +326,41 @@ impl WorldTriangles {
         hits
     }
 
-    /// Whether an engine hit lies within its slack of an edge of its own
-    /// triangle (by the engine's barycentrics on the f64 world corners).
-    pub fn engine_near_edge(&self, ray: &Ray, hit: &Hit) -> bool {
-        let Some(c) = self.corners(hit.instance, hit.triangle) else {
-            return false;
-        };
+    /// An engine hit's world distance to the nearest edge of its own
+    /// triangle (by the engine's barycentrics on the f64 world corners) and
+    /// its own slack (its `t`, its triangle's angle to the ray).
+    pub fn engine_gap_and_slack(&self, ray: &Ray, hit: &Hit) -> Option<(f64, f64)> {
+        let c = self.corners(hit.instance, hit.triangle)?;
         let (gap, cos) = edge_gap_and_cos(c, hit.u as f64, hit.v as f64, ray.direction.as_dvec3());
-        gap < self.slack(ray, hit.t as f64, cos)
+        Some((gap, self.slack(ray, hit.t as f64, cos)))
     }
 
-    /// The closest-hit check: [`agrees`], plus the tie `agrees` cannot see:
-    /// the engine hits within its slack of an edge that the f64 ray passes
-    /// just outside of.
+    /// Whether an engine hit lies within its own slack of an edge of its
+    /// triangle: there f32 rounding decides whether the ray passes inside.
+    pub fn engine_near_edge(&self, ray: &Ray, hit: &Hit) -> bool {
+        self.engine_gap_and_slack(ray, hit).is_some_and(|(gap, slack)| gap < slack)
+    }
+
+    /// The closest-hit check: [`agrees`], plus the tie `agrees` cannot see
+    /// because it lacks the engine's barycentrics: the engine hits a
+    /// triangle within that triangle's own slack of its edge, at the oracle's
+    /// closest `t` (within either hit's slack), or with no oracle hit at all.
+    /// (Found on a UV sphere's pole fan: an orthographic ray at the exact
+    /// pole height touches only the pole vertex in exact arithmetic; the f32
+    /// kernel reports a fan triangle seen at |cos θ| ≈ 2e-4, 9e-4 before it.)
     pub fn check_closest(&self, ray: &Ray, engine: Option<&Hit>, oracle: &[OracleHit]) -> Result<(), String> {
-        match engine {
-            Some(h) if oracle.is_empty() && self.engine_near_edge(ray, h) => Ok(()),
-            _ => agrees(engine.map(|h| (h.instance, h.triangle, h.t)), oracle),
+        let plain = agrees(engine.map(|h| (h.instance, h.triangle, h.t)), oracle);
+        let (Some(h), Err(e)) = (engine, &plain) else {
+            return plain;
+        };
+        let Some((gap, slack)) = self.engine_gap_and_slack(ray, h) else {
+            return plain;
+        };
+        let same_t = oracle.first().is_none_or(|b| (h.t as f64 - b.t).abs() * b.speed <= slack.max(b.slack));
+        if gap < slack && same_t {
+            Ok(())
+        } else {
+            Err(format!("{e} (engine edge gap {gap:e}, slack {slack:e})"))
         }
     }
 
