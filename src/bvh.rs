@@ -11,9 +11,14 @@
 //! test is pbrt's conservative one.
 
 use std::ops::ControlFlow;
+use std::time::Duration;
 
 use glam::{BVec3A, Vec3A};
-use obvhs::{aabb::Aabb as ObvhsAabb, bvh2::Bvh2, BvhBuildParams};
+
+use obvhs::{
+    aabb::Aabb as ObvhsAabb, bvh2::builder::build_bvh2, bvh2::Bvh2, splits::split_aabbs_preset,
+    triangle::Triangle, Boundable, BvhBuildParams,
+};
 
 use crate::bounds::Aabb;
 
@@ -63,6 +68,61 @@ impl BvhPreset {
 
 pub(crate) fn to_obvhs(b: Aabb) -> ObvhsAabb {
     ObvhsAabb::new(b.min.into(), b.max.into())
+}
+
+/// `b` grown on every side by a pseudo-random amount (a hash of `index`),
+/// below `max(2⁻¹² · largest extent, 2ε · its largest coordinate)` (2ε: 2–4 ulps),
+/// for building only.
+///
+/// Why: obvhs's PLOC pairs each node with the neighbour (in Morton order) of
+/// least merge cost, `half_area` of the union, and merges only mutual
+/// choices. When neighbouring costs tie, as for a regular row of equal boxes
+/// (objects placed in a line, a strip of equal triangles) or near-duplicates,
+/// every node picks the same side, one pair merges per pass, and the build
+/// is quadratic: 10^5 instances in a row took 38 s, a 3·10^4-triangle strip
+/// 32 s with the default preset (tests/duplicates.rs). Distinct growths make
+/// the costs distinct. Growing is safe: a box that holds its primitive
+/// still holds it, so traversal stays conservative; the ulp floor keeps the
+/// growth from rounding away far from the origin.
+pub(crate) fn tie_broken(b: ObvhsAabb, index: usize) -> ObvhsAabb {
+    // splitmix64 of the index: a fixed, well-spread fraction in [0, 1).
+    let mut z = (index as u64)
+        .wrapping_add(1)
+        .wrapping_mul(0x9E3779B97F4A7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+    let fraction = ((z ^ (z >> 31)) >> 40) as f32 / (1u32 << 24) as f32;
+    let extent = (b.max - b.min).max_element();
+    let magnitude = b.min.abs().max(b.max.abs()).max_element();
+    let pad = fraction * (extent * (1.0 / 4096.0)).max(2.0 * f32::EPSILON * magnitude);
+    ObvhsAabb::new(b.min - Vec3A::splat(pad), b.max + Vec3A::splat(pad))
+}
+
+/// The BVH of a triangle list with `preset`: obvhs's
+/// `build_bvh2_from_tris` pipeline (spatial pre-splits for the presets that
+/// ask for them, PLOC, reinsertion, collapse), built from the triangles'
+/// boxes grown by [`tie_broken`] so that regular strips of equal triangles
+/// do not build in quadratic time. `primitive_indices` name triangles (a
+/// split triangle appears in several leaves).
+pub(crate) fn build_triangles(triangles: &[Triangle], preset: BvhPreset) -> Bvh2 {
+    let params = preset.params();
+    let mut boxes: Vec<ObvhsAabb> = triangles.iter().map(Boundable::aabb).collect();
+    let mut indices: Vec<u32> = (0..triangles.len() as u32).collect();
+    if params.pre_split && !boxes.is_empty() {
+        let areas = boxes.iter().map(ObvhsAabb::half_area);
+        let largest = areas.clone().fold(0.0, f32::max);
+        let average = areas.sum::<f32>() / boxes.len() as f32;
+        split_aabbs_preset(&mut boxes, &mut indices, triangles, average, largest);
+    }
+    for (i, b) in boxes.iter_mut().enumerate() {
+        *b = tie_broken(*b, i);
+    }
+    let mut bvh = build_bvh2(&boxes, params, &mut Duration::default());
+    for p in &mut bvh.primitive_indices {
+        *p = indices[*p as usize];
+    }
+    bvh.uses_spatial_splits = params.pre_split;
+    bvh
 }
 
 /// The depth of the tree (root = 1), which bounds the traversal stack.
@@ -227,6 +287,65 @@ mod tests {
         }
         let outside = BoxRay::new(Vec3A::new(0.5, 1.0 + 1e-6, 1000.0), -Vec3A::Z);
         assert!(outside.entry(&b, 0.0, f32::INFINITY).is_none());
+    }
+
+    /// A row of `n` equal unit triangles, spacing 1 along x.
+    fn strip(n: usize) -> Vec<Triangle> {
+        (0..n)
+            .map(|i| {
+                let x = Vec3A::X * i as f32;
+                Triangle {
+                    v0: x,
+                    v1: x + Vec3A::X,
+                    v2: x + Vec3A::Y,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn regular_strips_build_shallow_trees_for_every_preset() {
+        // Regression: PLOC's merge costs tie on a regular row, every node
+        // picks the same neighbour, one pair merges per pass: ~n passes of
+        // O(n) each, a quadratic build (3·10^4 triangles: 32 s, Medium).
+        // Not a timing assertion: obvhs records the pass count in
+        // `max_depth` (= max(96, passes + 1)); a balanced build of 2·10^4
+        // leaves needs a few dozen passes, the tie chain about 10^4.
+        let tris = strip(20_000);
+        for preset in BvhPreset::ALL {
+            let bvh = build_triangles(&tris, preset);
+            assert!(
+                bvh.max_depth <= 96,
+                "{preset:?}: {} PLOC passes",
+                bvh.max_depth
+            );
+            assert!(depth(&bvh) <= 96, "{preset:?}: depth {}", depth(&bvh));
+            // Every triangle is still in the tree (spatial splits may repeat).
+            let mut seen = vec![false; tris.len()];
+            for &p in &bvh.primitive_indices {
+                seen[p as usize] = true;
+            }
+            assert!(seen.iter().all(|&s| s), "{preset:?}");
+        }
+    }
+
+    #[test]
+    fn tie_breaking_growth_only_grows_and_survives_rounding_far_away() {
+        for center in [0.0f32, 1.0, 1e3, 1e6] {
+            let b = ObvhsAabb::new(Vec3A::splat(center), Vec3A::splat(center + 1.0));
+            let grown: Vec<_> = (0..64).map(|i| tie_broken(b, i)).collect();
+            for g in &grown {
+                assert!(g.min.cmple(b.min).all() && g.max.cmpge(b.max).all());
+            }
+            // Distinct growths (what breaks the ties), even where an ulp is 0.06.
+            let mut extents: Vec<u32> = grown
+                .iter()
+                .map(|g| (g.max.x - g.min.x).to_bits())
+                .collect();
+            extents.sort_unstable();
+            extents.dedup();
+            assert!(extents.len() >= 3, "{center}: {} distinct", extents.len());
+        }
     }
 
     #[test]

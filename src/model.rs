@@ -3,10 +3,9 @@
 
 use std::ops::ControlFlow;
 use std::sync::Arc;
-use std::time::Duration;
 
 use glam::{Vec3, Vec3A};
-use obvhs::{bvh2::builder::build_bvh2_from_tris, bvh2::Bvh2, triangle::Triangle};
+use obvhs::{bvh2::Bvh2, triangle::Triangle};
 
 use crate::bounds::{Aabb, BoundingSphere};
 use crate::bvh::{self, BoxRay, BvhPreset};
@@ -79,7 +78,7 @@ impl Model {
                 Triangle { v0, v1, v2 }
             })
             .collect();
-        let bvh = build_bvh2_from_tris(&tris, preset.params(), &mut Duration::default());
+        let bvh = bvh::build_triangles(&tris, preset);
         let corners = bvh
             .primitive_indices
             .iter()

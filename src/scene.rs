@@ -156,7 +156,13 @@ impl TopLevel {
             group_start.push(members.len() as u32);
             group_box.push(*b);
         }
-        let boxes: Vec<_> = group_box.iter().map(|b| to_obvhs(*b)).collect();
+        // Grown by distinct amounts so that PLOC's merge costs cannot tie
+        // (a regular row of equal objects, near-duplicates): see `tie_broken`.
+        let boxes: Vec<_> = group_box
+            .iter()
+            .enumerate()
+            .map(|(g, b)| bvh::tie_broken(to_obvhs(*b), g))
+            .collect();
         let bvh = if boxes.is_empty() {
             Bvh2::default()
         } else {
@@ -395,5 +401,31 @@ impl Scene {
         self.instances()
             .map(|(_, i)| self.models[i.model.0 as usize].mesh().triangles().len())
             .sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Mesh;
+    use glam::Vec3;
+
+    #[test]
+    fn a_regular_row_of_instances_builds_a_shallow_top_level() {
+        // Regression: equal boxes in a row tie PLOC's merge costs; one pair
+        // merged per pass, ~n passes of O(n): 10^5 in a row took 38 s. Not a
+        // timing assertion: obvhs records the pass count in `max_depth`
+        // (= max(96, passes + 1)); a balanced build of 2·10^4 boxes needs a
+        // few dozen passes, the tie chain about 10^4.
+        let mesh = Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
+        let mut scene = Scene::new();
+        let m = scene.add_model(Model::new(mesh));
+        for i in 0..20_000 {
+            let xf = Affine3A::from_translation(Vec3::X * (3 * i) as f32);
+            scene.add_instance(m, xf).unwrap();
+        }
+        let top = scene.top_level();
+        assert!(top.bvh.max_depth <= 96, "{} PLOC passes", top.bvh.max_depth);
+        assert!(top.depth <= 96, "depth {}", top.depth);
     }
 }

@@ -227,10 +227,17 @@ mod tests {
             let [mt, wt] = both(o, target - o, t);
             if let (Some(a), Some(b)) = (mt, wt) {
                 assert_eq!(a.front_face, b.front_face);
-                assert!(
-                    (a.t - b.t).abs() < 1e-4 && (a.u - b.u).abs() < 1e-3,
-                    "{a:?} {b:?}"
-                );
+                // t and u are ill-conditioned near grazing (an error δ of the
+                // ray becomes δ / cos θ along the plane; MT's determinant also
+                // cancels): compare them only at |cos θ| ≥ 0.05. (Without
+                // this, seed 5 met a ray with t = 1.00057 vs 0.99993.)
+                let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize();
+                if n.dot((target - o).normalize()).abs() >= 0.05 {
+                    assert!(
+                        (a.t - b.t).abs() < 1e-4 && (a.u - b.u).abs() < 1e-3,
+                        "{a:?} {b:?}"
+                    );
+                }
                 checked += 1;
             }
         }
@@ -293,16 +300,32 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             (s >> 40) as f32 / (1u64 << 24) as f32
         };
-        let (mut mt_leaks, n) = (0, 20000);
-        for _ in 0..n {
+        let (mut mt_leaks, mut tested) = (0, 0);
+        for _ in 0..20000 {
             let base = Vec3A::new(next(), next(), next()) * 1e3;
             let a = base + Vec3A::new(next(), next(), next());
             let b = base + Vec3A::new(next(), next(), next());
             let c = base + Vec3A::new(next(), next(), next()) + Vec3A::X;
             let d = base + Vec3A::new(next(), next(), next()) - Vec3A::X;
             let (t1, t2) = ([a, b, c], [b, a, d]);
-            let on_edge = a + (b - a) * next();
+            // Away from the quad's corners: a ray at a corner (a vertex on
+            // the quad's boundary) may rightly pass outside both triangles.
+            let on_edge = a + (b - a) * (0.05 + 0.9 * next());
             let o = on_edge + Vec3A::new(next() - 0.5, next() - 0.5, 1.0 + next()) * 4.0;
+            // Only unfolded quads, c and d clearly on opposite sides of the
+            // plane through o and the edge (in f64; sine of the angle to it
+            // ≥ 0.01): a folded pair, or one triangle seen edge-on, covers
+            // one side only, and the f32 rounding of `on_edge` (up to 3e-5
+            // here) may put the ray just outside both, rightly.
+            let side = |p: Vec3A| {
+                let [a, b, p, o] = [a, b, p, o].map(|v| glam::Vec3::from(v).as_dvec3());
+                let n = (b - a).cross(p - a);
+                n.dot(o - a) / (n.length() * (o - a).length())
+            };
+            if !(side(c) * side(d) < 0.0 && side(c).abs().min(side(d).abs()) >= 0.01) {
+                continue;
+            }
+            tested += 1;
             let dir = on_edge - o;
             let sr = ShearedRay::new(o, dir);
             let w =
@@ -317,6 +340,7 @@ mod tests {
             ));
             mt_leaks += m.is_none() as usize;
         }
-        eprintln!("shared-edge leaks: Möller–Trumbore {mt_leaks} of {n}, watertight 0");
+        assert!(tested > 5000, "{tested}");
+        eprintln!("shared-edge leaks: Möller–Trumbore {mt_leaks} of {tested}, watertight 0");
     }
 }
