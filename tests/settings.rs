@@ -146,10 +146,13 @@ fn random_ray(rng: &mut Rng) -> Ray {
     Ray::new(origin, (target - origin) * rng.range(0.2, 3.0))
 }
 
+/// An instance filter, as the `_filtered` queries take.
+type Filter = fn(InstanceId) -> bool;
+
 #[test]
 fn masks_filters_and_all_hits_agree_with_the_brute_force() {
     let mut rng = Rng(21);
-    let filters: [(&str, fn(InstanceId) -> bool); 3] = [
+    let filters: [(&str, Filter); 3] = [
         ("all", |_| true),
         ("not multiples of 3", |id| id.0 % 3 != 0),
         ("none", |_| false),
