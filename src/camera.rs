@@ -160,11 +160,22 @@ impl Camera {
                 };
                 let (a, b) = (unproject(0.25), unproject(0.75));
                 // A perspective matrix has clip w = −z_view (row 3 = 0, 0, −1, 0):
-                // start at the eye, like the fov form; otherwise on the plane z_ndc = 0.25.
+                // start at the eye, like the fov form; otherwise where the
+                // line meets the eye plane z_view = 0, like the orthographic
+                // form (not at z_ndc = 0.25, a quarter of the way from near to
+                // far, which skipped everything nearer: tests/camera.rs).
                 let perspective = m
                     .row(3)
                     .abs_diff_eq(glam::Vec4::new(0.0, 0.0, -1.0, 0.0), 1e-6);
-                (if perspective { DVec3::ZERO } else { a }, b - a)
+                let d = b - a;
+                let origin = if perspective {
+                    DVec3::ZERO
+                } else if d.z != 0.0 {
+                    a - d * (a.z / d.z)
+                } else {
+                    a
+                };
+                (origin, d)
             }
         };
         let world_dir = self
