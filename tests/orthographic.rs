@@ -59,7 +59,7 @@ fn orthographic_axis_views_pick_what_the_brute_force_picks() {
         .collect();
     let oracle = WorldTriangles::new(&scenes[0].1);
     let mut rng = Rng(5);
-    let (size, grid) = (64u32, 9u32);
+    let (size, grid) = (64u32, 14u32);
     let (mut rays_cast, mut hits) = (0, 0);
     for (axis, up) in VIEWS {
         for distance in [3.0f32, 10.0, 100.0, 1e3, 1e4] {
@@ -82,7 +82,7 @@ fn orthographic_axis_views_pick_what_the_brute_force_picks() {
                 }
             }
             // Through exact vertex coordinates: the origin on node faces.
-            for _ in 0..40 {
+            for _ in 0..80 {
                 let p = mesh.positions()[rng.below(mesh.positions().len())];
                 let k = axis.abs().max_position();
                 let mut origin = p;

@@ -1,6 +1,16 @@
 //! Generators and oracles shared by the integration tests. The oracles never
 //! call the code under test's traversal or kernels: they brute-force every
 //! triangle of every instance in f64.
+//!
+//! - generators: [`Rng`] (seeded splitmix64, general affine transforms),
+//!   [`icosphere`] (closed), [`uv_sphere`] (normals, UVs, analytic tangents),
+//!   [`soup`];
+//! - the oracle: [`WorldTriangles`] (world corners in f64 computed once, an
+//!   exact f64 box reject, [`mt64`] on every triangle), [`oracle_all`] for a
+//!   one-off query;
+//! - comparisons: [`agrees`], [`WorldTriangles::check_closest`],
+//!   [`WorldTriangles::check_all`], with the tie classification of
+//!   [`slack`]; [`point_error`] and [`distance_to_triangle`] for hit points.
 #![allow(dead_code)]
 
 use glam::{Affine3A, DAffine3, DVec3, Quat, Vec3};
