@@ -215,7 +215,11 @@ fn refused_edits_leave_the_scene_unchanged() {
         Err(SceneError::UnknownModel(ModelId(99)))
     );
     assert_eq!(scene.instance(ids[2]).expect("live").world_from_local, good);
-    assert_eq!(picks(&scene, &rays), before, "a refused edit changed a pick");
+    assert_eq!(
+        picks(&scene, &rays),
+        before,
+        "a refused edit changed a pick"
+    );
     let gone = ids[4];
     scene.remove_instance(gone).expect("live");
     let after_remove = picks(&scene, &rays);
