@@ -5,8 +5,9 @@
 //! surface must cross it, so every ray must hit; no f64 reference is needed.
 //!
 //! Meshes are centred at 0, 1e3, 1e5 and 1e6 with radius 2 and 2e-3, placed
-//! two ways: built with those coordinates in model space (identity instance),
-//! and built at the origin with the centre as the instance translation. A
+//! three ways: built with those coordinates in model space (identity
+//! instance), built at the origin with the centre as the instance
+//! translation, and the same with a mirrored, sheared, non-uniform scale. A
 //! combination is run when f32 can represent it: the spacing of f32 values
 //! at the centre must be at most radius / 16, or the mesh (in model space) and
 //! the ray origins and aimed points (in world space) collapse onto a few grid
@@ -43,7 +44,7 @@ fn ulp(x: f32) -> f32 {
 fn aimed_rays(
     scene: &Scene,
     center: Vec3,
-    radius: f32,
+    inner: f32,
     rng: &mut Rng,
 ) -> Vec<(&'static str, Vec<Ray>)> {
     let (id, inst) = scene.instances().next().expect("one instance");
@@ -60,7 +61,7 @@ fn aimed_rays(
             world64[tri[k] as usize] = c;
         }
     }
-    let inside = |rng: &mut Rng| center + rng.unit_vec3() * (radius * 0.5 * rng.f32());
+    let inside = |rng: &mut Rng| center + rng.unit_vec3() * (inner * rng.f32());
     let mut edges = HashSet::new();
     for t in mesh.triangles() {
         for k in 0..3 {
@@ -128,25 +129,43 @@ fn watertight_kernel_never_leaks_from_inside_a_closed_mesh() {
                 );
                 continue;
             }
-            for placement in ["model-space coordinates", "instance translation"] {
-                let (mesh, xf) = if placement == "instance translation" {
-                    (
+            for placement in [
+                "model-space coordinates",
+                "instance translation",
+                "general transform",
+            ] {
+                // Origins within `inner` of the centre are inside the mesh.
+                let (mesh, xf, inner) = match placement {
+                    "instance translation" => (
                         icosphere(SUBDIVISIONS, radius, Vec3::ZERO),
                         Affine3A::from_translation(c),
-                    )
-                } else {
-                    (icosphere(SUBDIVISIONS, radius, c), Affine3A::IDENTITY)
+                        0.5 * radius,
+                    ),
+                    // Mirrored, rotated, non-uniformly scaled (0.6–1.6) and
+                    // sheared (0.3): its smallest singular value exceeds 0.4,
+                    // so the image holds the ball of 0.4 radius.
+                    "general transform" => (
+                        icosphere(SUBDIVISIONS, radius, Vec3::ZERO),
+                        Affine3A::from_scale_rotation_translation(
+                            Vec3::new(-1.6, 0.8, 1.2),
+                            rng.quat(),
+                            c,
+                        ) * Affine3A::from_cols_array(&[
+                            1.0, 0.3, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0,
+                        ]),
+                        0.2 * radius,
+                    ),
+                    _ => (
+                        icosphere(SUBDIVISIONS, radius, c),
+                        Affine3A::IDENTITY,
+                        0.5 * radius,
+                    ),
                 };
                 assert_eq!(mesh.triangles().len(), 5120);
                 let scene = scene_of(Model::new(mesh.clone()), xf);
-                let mut kinds = aimed_rays(&scene, c, radius, &mut rng);
+                let mut kinds = aimed_rays(&scene, c, inner, &mut rng);
                 let random_rays: Vec<Ray> = (0..2000)
-                    .map(|_| {
-                        Ray::new(
-                            c + rng.unit_vec3() * (radius * 0.5 * rng.f32()),
-                            rng.unit_vec3(),
-                        )
-                    })
+                    .map(|_| Ray::new(c + rng.unit_vec3() * (inner * rng.f32()), rng.unit_vec3()))
                     .collect();
                 kinds.push(("random", random_rays));
                 let mut mt = Vec::new();
