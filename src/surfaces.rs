@@ -194,7 +194,7 @@ impl SurfaceMesh {
         self.surface.eval(param)
     }
 
-    fn empty(surface: Surface) -> Self {
+    pub(crate) fn empty(surface: Surface) -> Self {
         Self {
             surface,
             positions: Vec::new(),

@@ -315,18 +315,7 @@ fn mirrored_uvs_get_the_exact_handedness_away_from_the_mirror_line() {
 /// here the pole vertices are also pushed apart by 1e-17 (far below f32's
 /// resolution at 1.0, but representable as an offset from 0).
 fn sliver_sphere(nu: usize, nv: usize) -> SurfaceMesh {
-    let mut mesh = SurfaceMesh {
-        surface: Surface::Sphere,
-        positions: Vec::new(),
-        normals: Vec::new(),
-        uvs: Vec::new(),
-        triangles: Vec::new(),
-        params: Vec::new(),
-        corner_params: Vec::new(),
-        exact_tangents: Vec::new(),
-        exact_handedness: Vec::new(),
-        interior: Vec::new(),
-    };
+    let mut mesh = SurfaceMesh::empty(Surface::Sphere);
     for j in 0..=nv {
         for i in 0..=nu {
             let param = Vec2::new(i as f32 / nu as f32, j as f32 / nv as f32);

@@ -85,68 +85,17 @@ impl Rng {
     }
 }
 
-/// Subdivided icosahedron: closed, every edge shared by two triangles.
+/// Subdivided icosahedron of `radius` around `center`: closed, every edge
+/// shared by two triangles (the library's unit icosphere, scaled and moved
+/// in f64, rounded once).
 pub fn icosphere(subdivisions: u32, radius: f32, center: Vec3) -> Mesh {
-    let t = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut p: Vec<DVec3> = [
-        (-1.0, t, 0.0),
-        (1.0, t, 0.0),
-        (-1.0, -t, 0.0),
-        (1.0, -t, 0.0),
-        (0.0, -1.0, t),
-        (0.0, 1.0, t),
-        (0.0, -1.0, -t),
-        (0.0, 1.0, -t),
-        (t, 0.0, -1.0),
-        (t, 0.0, 1.0),
-        (-t, 0.0, -1.0),
-        (-t, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
-    .collect();
-    let mut tris: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..subdivisions {
-        let mut mid = std::collections::HashMap::new();
-        let mut next = Vec::new();
-        for [a, b, c] in tris {
-            let mut m = |i: u32, j: u32| {
-                *mid.entry((i.min(j), i.max(j))).or_insert_with(|| {
-                    p.push(((p[i as usize] + p[j as usize]) * 0.5).normalize());
-                    p.len() as u32 - 1
-                })
-            };
-            let (ab, bc, ca) = (m(a, b), m(b, c), m(c, a));
-            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        tris = next;
-    }
-    let positions = p
+    let unit = raypick::accuracy::unit_icosphere(subdivisions);
+    let positions = unit
+        .positions()
         .iter()
-        .map(|v| (*v * radius as f64 + center.as_dvec3()).as_vec3())
+        .map(|p| (p.as_dvec3() * radius as f64 + center.as_dvec3()).as_vec3())
         .collect();
-    Mesh::new(positions, tris).expect("icosphere is valid")
+    Mesh::new(positions, unit.triangles().to_vec()).expect("icosphere is valid")
 }
 
 /// A random triangle soup in [-1, 1]^3 (some slivers, some degenerate).
