@@ -26,6 +26,11 @@
 //!   an edge (a grazing ray), and a hit the oracle lacks only when the
 //!   engine's own barycentrics put it within the slack of an edge.
 //!
+//! The slack grows with `common::conditioning` (slivers, ill-conditioned
+//! transforms) and is 4× wider for Möller–Trumbore, whose `t` cancels more
+//! (both found by seeds kept in tests/oracle.proptest-regressions); the
+//! watertight kernel, the default, is held to the plain budget.
+//!
 //! Everything else is a failure: wrong instance, wrong triangle, wrong `t`,
 //! a point off its triangle, an all-hits list out of order or with a missing
 //! or extra hit, `intersects` disagreeing with the oracle.
@@ -197,16 +202,19 @@ fn check_world(
     n_rays: usize,
 ) -> Result<usize, String> {
     let w = world(seed, models, instances, max_tris);
-    let oracle = WorldTriangles::new(&w.scenes[0].1);
+    let oracles = [Kernel::MollerTrumbore, Kernel::Watertight]
+        .map(|k| (k, WorldTriangles::new(&w.scenes[0].1).for_kernel(k)));
     let mut rng = Rng(seed ^ 0x5EED);
     let mut hits = 0;
     for ray in rays(&mut rng, &w, n_rays) {
-        hits += !oracle
+        hits += !oracles[1]
+            .1
             .all(&ray, &RayCastSettings::default(), |_| true)
             .is_empty() as usize;
         for (preset, scene) in &w.scenes {
-            for kernel in [Kernel::MollerTrumbore, Kernel::Watertight] {
-                check_ray(scene, &oracle, &ray, kernel)
+            for (kernel, oracle) in &oracles {
+                let kernel = *kernel;
+                check_ray(scene, oracle, &ray, kernel)
                     .map_err(|e| format!("{preset:?} {kernel:?} {ray:?}: {e}"))?;
             }
         }

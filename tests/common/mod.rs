@@ -188,7 +188,8 @@ pub const TIE: f64 = 1e-5;
 /// triangle's plane from the f64 one, for a hit at world distance
 /// `distance` on a plane at angle θ to the ray (`cos = |cos θ|`) in a scene
 /// whose coordinates (ray origin and vertices) reach `magnitude`:
-/// `TIE · max(distance, magnitude) · max(1, 0.1 / cos)`.
+/// `TIE · max(distance, magnitude) · max(1, 0.1 / cos) · conditioning`
+/// (see [`conditioning`]: slivers and ill-conditioned transforms widen it).
 ///
 /// Why: the engine rounds the ray into model space (`L⁻¹·(o − T)`, `L⁻¹·d`,
 /// each a few ε of `magnitude` and of `distance`, times the transform's
@@ -198,8 +199,8 @@ pub const TIE: f64 = 1e-5;
 /// below cos θ = 0.1 (84° from the normal) the tolerance widens as 1 / cos θ
 /// (a seed found a same-triangle hit at cos θ = 0.0017 with `t` off by
 /// 2.7e-5 relative, 4.6e-8 / cos θ).
-pub fn slack(distance: f64, magnitude: f64, cos: f64) -> f64 {
-    TIE * distance.max(magnitude) * (0.1 / cos).max(1.0)
+pub fn slack(distance: f64, magnitude: f64, cos: f64, conditioning: f64) -> f64 {
+    TIE * distance.max(magnitude) * (0.1 / cos).max(1.0) * conditioning
 }
 
 /// World distance from the point of barycentrics `(1 − u − v, u, v)` to the
@@ -214,6 +215,25 @@ fn edge_gap_and_cos([a, b, c]: [DVec3; 3], u: f64, v: f64, d: DVec3) -> (f64, f6
         .map(|&(w, e)| w * area2 / e.length())
         .fold(f64::INFINITY, f64::min);
     (gap, (n.dot(d) / (area2 * d.length())).abs())
+}
+
+/// The factor by which the engine's rounding may exceed [`TIE`]'s budget on
+/// one triangle of one instance, from two measured causes (regression seeds
+/// in tests/oracle.proptest-regressions, both Möller–Trumbore):
+/// - a sliver: MT's `t = e2·(s × e1) / e1·(d × e2)` cancels as `1 / sin α`,
+///   α the model-space angle at `v0` (a seed: sin α = 0.0094, `t` off by
+///   1.3e-5 relative): `max(1, 0.1 / sin α)`;
+/// - the transform: the ray is rounded in model space and mapped back by `L`,
+///   so errors grow with its condition number κ(L) ≤ ‖L‖_F‖L⁻¹‖_F / 3 (= 1
+///   for a rotation); [`TIE`] already allows κ ≈ 20: `max(1, κ / 20)`.
+fn conditioning([a, b, c]: [DVec3; 3], linear: glam::DMat3) -> f64 {
+    let (e1, e2) = (b - a, c - a);
+    let sin = e1.cross(e2).length() / (e1.length() * e2.length());
+    let frobenius = |m: glam::DMat3| {
+        (m.x_axis.length_squared() + m.y_axis.length_squared() + m.z_axis.length_squared()).sqrt()
+    };
+    let kappa = frobenius(linear) * frobenius(linear.inverse()) / 3.0;
+    (0.1 / sin).max(1.0) * (kappa / 20.0).max(1.0)
 }
 
 /// Every hit of the ray on every live instance, sorted by (t, instance,
@@ -236,6 +256,9 @@ pub struct WorldTriangle {
     pub corners: [DVec3; 3],
     pub min: DVec3,
     pub max: DVec3,
+    /// How much worse than a well-shaped triangle under a well-conditioned
+    /// transform the engine's rounding may be here (≥ 1); see [`conditioning`].
+    pub conditioning: f64,
 }
 
 /// Every triangle of every live instance of a scene, in world space, f64:
@@ -252,6 +275,11 @@ pub struct WorldTriangles {
     pub tris: Vec<WorldTriangle>,
     /// Largest |coordinate| of any world corner.
     pub magnitude: f64,
+    /// Multiplies every slack: 1 for the watertight kernel, 4 for
+    /// Möller–Trumbore, whose `t = e2·(s × e1)/det` cancels more (seeds in
+    /// tests/oracle.proptest-regressions: MT `t` off by 3.4e-5 relative where
+    /// the watertight kernel met the 1e-5 budget on the same ray).
+    pub kernel_factor: f64,
 }
 
 impl WorldTriangles {
@@ -266,8 +294,13 @@ impl WorldTriangles {
                 .mesh()
                 .triangles()
                 .len();
+            let mesh = scene.model(inst.model).expect("model").mesh();
+            let linear = inst.world_from_local.matrix3.as_dmat3();
             for triangle in 0..n as u32 {
                 let corners = world_corners(scene, id, triangle);
+                let local = mesh
+                    .triangle_positions(triangle as usize)
+                    .map(|p| p.as_dvec3());
                 let min = corners[0].min(corners[1]).min(corners[2]);
                 let max = corners[0].max(corners[1]).max(corners[2]);
                 let big = min.abs().max(max.abs()).max_element();
@@ -280,26 +313,45 @@ impl WorldTriangles {
                     corners,
                     min: min - pad,
                     max: max + pad,
+                    conditioning: conditioning(local, linear),
                 });
             }
         }
-        Self { tris, magnitude }
+        Self {
+            tris,
+            magnitude,
+            kernel_factor: 1.0,
+        }
     }
 
-    /// The world corners of (instance, triangle).
-    pub fn corners(&self, instance: InstanceId, triangle: u32) -> Option<[DVec3; 3]> {
+    /// The oracle judging hits of `kernel` (see [`WorldTriangles::kernel_factor`]).
+    pub fn for_kernel(mut self, kernel: raypick::Kernel) -> Self {
+        self.kernel_factor = match kernel {
+            raypick::Kernel::MollerTrumbore => 4.0,
+            raypick::Kernel::Watertight => 1.0,
+        };
+        self
+    }
+
+    /// The world triangle (instance, triangle).
+    pub fn get(&self, instance: InstanceId, triangle: u32) -> Option<&WorldTriangle> {
         let i = self
             .tris
             .binary_search_by_key(&(instance, triangle), |w| (w.instance, w.triangle))
             .ok()?;
-        Some(self.tris[i].corners)
+        Some(&self.tris[i])
+    }
+
+    /// The world corners of (instance, triangle).
+    pub fn corners(&self, instance: InstanceId, triangle: u32) -> Option<[DVec3; 3]> {
+        self.get(instance, triangle).map(|w| w.corners)
     }
 
     /// [`slack`] for a hit at `t` on a plane at `cos` to `ray`.
-    pub fn slack(&self, ray: &Ray, t: f64, cos: f64) -> f64 {
+    pub fn slack(&self, ray: &Ray, t: f64, cos: f64, conditioning: f64) -> f64 {
         let d = ray.direction.as_dvec3();
         let magnitude = self.magnitude.max(ray.origin.abs().max_element() as f64);
-        slack(t.abs() * d.length(), magnitude, cos)
+        slack(t.abs() * d.length(), magnitude, cos, conditioning) * self.kernel_factor
     }
 
     /// Every hit of the ray, sorted by (t, instance, triangle), honouring t
@@ -340,7 +392,7 @@ impl WorldTriangles {
                     edge_distance: u.min(v).min(1.0 - u - v),
                     front_face,
                     edge_gap,
-                    slack: self.slack(ray, t, cos),
+                    slack: self.slack(ray, t, cos, w.conditioning),
                     speed: d.length(),
                 });
             }
@@ -356,9 +408,14 @@ impl WorldTriangles {
     /// triangle (by the engine's barycentrics on the f64 world corners) and
     /// its own slack (its `t`, its triangle's angle to the ray).
     pub fn engine_gap_and_slack(&self, ray: &Ray, hit: &Hit) -> Option<(f64, f64)> {
-        let c = self.corners(hit.instance, hit.triangle)?;
-        let (gap, cos) = edge_gap_and_cos(c, hit.u as f64, hit.v as f64, ray.direction.as_dvec3());
-        Some((gap, self.slack(ray, hit.t as f64, cos)))
+        let w = self.get(hit.instance, hit.triangle)?;
+        let (gap, cos) = edge_gap_and_cos(
+            w.corners,
+            hit.u as f64,
+            hit.v as f64,
+            ray.direction.as_dvec3(),
+        );
+        Some((gap, self.slack(ray, hit.t as f64, cos, w.conditioning)))
     }
 
     /// Whether an engine hit lies within its own slack of an edge of its
