@@ -308,6 +308,8 @@ fn draw_chart(rows: &[Row], path: &Path) -> Result<(), String> {
         .configure_mesh()
         .x_desc("instances × triangles per model")
         .y_desc("ns per pick")
+        .x_label_formatter(&|v| format!("{v:.0e}"))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
         .draw()
         .map_err(|e| err(&e))?;
     let mut names: Vec<&str> = rows.iter().map(|r| r.method).collect();
