@@ -18,7 +18,9 @@
 //!   lines are skipped with a note.
 //! - POSITION, NORMAL, TEXCOORD_n, TANGENT in any component type glTF or
 //!   KHR_mesh_quantization allows (normalized integers as the specification
-//!   maps them), sparse or not; u8/u16/u32 indices or none.
+//!   maps them), sparse or not; u8/u16/u32 indices or none. TANGENT's `w` is
+//!   negated on load: glTF's bitangent points up the image (−∂P/∂v), raypick's
+//!   along +∂P/∂v (see the TANGENT read and docs/tangents.md).
 //! - `extensionsRequired` that do not change geometry (materials, textures,
 //!   lights, KHR_texture_transform) are accepted; compressed geometry
 //!   (Draco, meshopt) is [`LoadError::Unsupported`].
@@ -566,8 +568,20 @@ impl<'a> Loader<'a> {
                 .map_err(length_error("tangents"))
                 .map_err(&on_error)?;
             let v = self.read_floats::<4>(&a, &format!("{label} TANGENT"))?;
+            // glTF's bitangent `w·cross(N, T)` is the normal texture's +Y, which
+            // points *up* the image, i.e. along −∂P/∂v of the UVs as stored (v
+            // grows down). raypick's bitangent is along +∂P/∂v (crate::tangent),
+            // so `w` is negated here. Measured (tests/tangents_real.rs,
+            // docs/tangents.md): the files' w is the negation of MikkTSpace on
+            // the stored UVs at 100 % of NormalTangentMirrorTest's and
+            // WaterBottle's vertices and 99.5 % of Avocado's (Suzanne alone
+            // agrees unnegated).
             out = out
-                .with_tangents(v.into_iter().map(Vec4::from).collect())
+                .with_tangents(
+                    v.into_iter()
+                        .map(|[x, y, z, w]| Vec4::new(x, y, z, -w))
+                        .collect(),
+                )
                 .map_err(&on_error)?;
         }
         if primitive.morph_targets().next().is_some() {
