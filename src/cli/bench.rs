@@ -11,6 +11,8 @@ use raypick::workload::{camera_rays, grid_scene, Workload};
 use raypick::{Kernel, Ray, RayCastSettings};
 use serde::Serialize;
 
+use super::chart::{log_log, Labels, Series};
+
 /// `raypick bench` arguments.
 #[derive(Args)]
 pub struct BenchArgs {
@@ -230,62 +232,29 @@ fn draw_chart(rows: &[Row], path: &Path) -> Result<(), String> {
     let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
     let root = SVGBackend::new(path, (900, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    let x = |r: &Row| (r.instances * r.triangles) as f64;
-    let (x_min, x_max) = rows
-        .iter()
-        .map(x)
-        .fold((f64::MAX, 0f64), |(a, b), v| (a.min(v), b.max(v)));
-    let (y_min, y_max) = rows
-        .iter()
-        .map(|r| r.median_ns)
-        .fold((f64::MAX, 0f64), |(a, b), v| (a.min(v), b.max(v)));
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "pick latency (median) vs instanced triangles",
-            ("sans-serif", 22),
-        )
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(
-            (x_min * 0.7..x_max * 1.4).log_scale(),
-            (y_min * 0.7..y_max * 1.4).log_scale(),
-        )
-        .map_err(|e| err(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc("instances × triangles per model")
-        .y_desc("ns per pick")
-        .draw()
-        .map_err(|e| err(&e))?;
     let mut names: Vec<&str> = rows.iter().map(|r| r.method).collect();
-    names.dedup();
     names.sort();
     names.dedup();
-    for (i, name) in names.iter().enumerate() {
-        let color = Palette99::pick(i).to_rgba();
-        let mut pts: Vec<(f64, f64)> = rows
-            .iter()
-            .filter(|r| r.method == *name)
-            .map(|r| (x(r), r.median_ns))
-            .collect();
-        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-        chart
-            .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-            .map_err(|e| err(&e))?
-            .label(*name)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
-        chart
-            .draw_series(pts.iter().map(|p| Circle::new(*p, 4, color.filled())))
-            .map_err(|e| err(&e))?;
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| err(&e))?;
+    let series: Vec<Series> = names
+        .iter()
+        .map(|name| {
+            let mut points: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r.method == *name)
+                .map(|r| ((r.instances * r.triangles) as f64, r.median_ns))
+                .collect();
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            Series {
+                name: name.to_string(),
+                points,
+            }
+        })
+        .collect();
+    let labels = Labels {
+        caption: "pick latency (median) vs instanced triangles",
+        x_desc: "instances × triangles per model",
+        y_desc: "ns per pick",
+    };
+    log_log(&root, &labels, &series).map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))
 }

@@ -2,14 +2,18 @@
 //! parses, dispatches and turns every error into one line and exit code 1
 //! (2 for bad arguments).
 
+mod accuracy_cmd;
 mod args;
 mod bench;
 mod cast;
+mod chart;
 mod crosscheck_cmd;
 mod drag;
 mod json;
 mod pick;
+mod render;
 mod scene_cmd;
+mod tangents;
 
 use std::io::Write;
 use std::process::ExitCode;
@@ -39,6 +43,30 @@ enum Command {
     Crosscheck(crosscheck_cmd::CrosscheckArgs),
     /// Measure every method on the scene ladder; write docs/bench.md and docs/bench.svg.
     Bench(bench::BenchArgs),
+    /// Speed against accuracy of every picking method far from the origin (docs/accuracy.svg,
+    /// docs/precision.svg); with --tangents, tangent generators against exact answers
+    /// (docs/tangents.svg).
+    Accuracy(AccuracyArgs),
+    /// Ray-cast a picture of the scene (Lambert, fixed light) to a PNG; --figure4 draws the
+    /// teapot bump-mapped through every tangent method.
+    Render(render::RenderArgs),
+}
+
+/// `raypick accuracy` arguments (both experiments).
+#[derive(clap::Args)]
+pub struct AccuracyArgs {
+    /// Measure tangent generators on analytic surfaces instead of picking methods.
+    #[arg(long)]
+    tangents: bool,
+    /// Fewer rays, passes or resolutions: seconds instead of minutes.
+    #[arg(long)]
+    quick: bool,
+    /// One JSON object per row instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Where the charts go.
+    #[arg(long, default_value = "docs")]
+    out_dir: std::path::PathBuf,
 }
 
 /// The message of a closed output pipe (`raypick scene | head`): not an error.
@@ -78,6 +106,9 @@ pub fn run() -> ExitCode {
         Command::Bench(a) => bench::run(&a, &mut out),
         Command::Drag(a) => drag::run(&a, &mut out),
         Command::Crosscheck(a) => crosscheck_cmd::run(&a, &mut out),
+        Command::Accuracy(a) if a.tangents => tangents::run(&a, &mut out),
+        Command::Accuracy(a) => accuracy_cmd::run(&a, &mut out),
+        Command::Render(a) => render::run(&a, &mut out),
     };
     let result = result.and_then(|()| out.flush().map_err(io_error));
     match result {
