@@ -35,7 +35,11 @@ impl TangentFrame {
     /// handedness times `sign(det linear)`. Unit and never NaN for any input; a
     /// singular `linear` gives the fallbacks of [`orthonormal_frame`].
     pub fn transformed(&self, linear: Mat3) -> TangentFrame {
-        let det_sign = if linear.determinant() < 0.0 { -1.0 } else { 1.0 };
+        let det_sign = if linear.determinant() < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
         // Cofactor matrix: columns c1 × c2, c2 × c0, c0 × c1 = det · M⁻ᵀ.
         let (c0, c1, c2) = (linear.x_axis, linear.y_axis, linear.z_axis);
         let cofactor = Mat3::from_cols(c1.cross(c2), c2.cross(c0), c0.cross(c1));
@@ -233,14 +237,21 @@ mod tests {
             assert!(close(m * f.bitangent, Vec3::Y), "{k}");
             // Orthonormal: the transpose is the inverse.
             let id = m * m.transpose();
-            for (c, e) in [id.x_axis, id.y_axis, id.z_axis].iter().zip([Vec3::X, Vec3::Y, Vec3::Z]) {
+            for (c, e) in [id.x_axis, id.y_axis, id.z_axis]
+                .iter()
+                .zip([Vec3::X, Vec3::Y, Vec3::Z])
+            {
                 assert!(close(*c, e), "{k}: {id}");
             }
             // A light direction to tangent space: its components are the
             // dot products with t, b, n; and back.
             let light = Vec3::new(0.3, -0.8, 0.52).normalize();
             let l_ts = m * light;
-            let dots = Vec3::new(light.dot(f.tangent), light.dot(f.bitangent), light.dot(f.normal));
+            let dots = Vec3::new(
+                light.dot(f.tangent),
+                light.dot(f.bitangent),
+                light.dot(f.normal),
+            );
             assert!(close(l_ts, dots), "{k}");
             assert!(close(m.transpose() * l_ts, light), "{k}");
         }

@@ -118,10 +118,7 @@ fn normals_of(mesh: &Mesh) -> Vec<Vec3> {
 
 /// Every method against `reference(mesh)` on all meshes of `file`; prints a
 /// row per method and returns the agreements in [`METHODS`] order.
-fn compare(
-    file: &str,
-    reference: impl Fn(&Mesh) -> Option<Vec<Vec4>>,
-) -> Option<Vec<Agreement>> {
+fn compare(file: &str, reference: impl Fn(&Mesh) -> Option<Vec<Vec4>>) -> Option<Vec<Agreement>> {
     let meshes = meshes(file)?;
     let mut out: Vec<Agreement> = METHODS.iter().map(|_| Agreement::default()).collect();
     for mesh in &meshes {
@@ -151,7 +148,8 @@ fn compare(
     Some(out)
 }
 
-const HEADER: &str = "| file | method | vertices | mean ° | median ° | p99 ° | within 5° | same w | NaN |";
+const HEADER: &str =
+    "| file | method | vertices | mean ° | median ° | p99 ° | within 5° | same w | NaN |";
 
 const SUPPLIED: [&str; 4] = [
     "gltf/NormalTangentMirrorTest/NormalTangentMirrorTest.glb",
@@ -171,7 +169,11 @@ fn mikktspace_matches_the_supplied_tangents() {
         all.push((file, rows));
     }
     for (file, rows) in all {
-        assert!(rows[0].vertices > 300, "{file}: {} vertices", rows[0].vertices);
+        assert!(
+            rows[0].vertices > 300,
+            "{file}: {} vertices",
+            rows[0].vertices
+        );
         for a in &rows {
             assert_eq!(a.nan, 0, "{file}");
         }
@@ -191,7 +193,11 @@ fn mikktspace_matches_the_supplied_tangents() {
             "{file}: w agrees on {:.2} %",
             100.0 * mikk.handedness_agreement()
         );
-        assert!(mikk.quantile(0.5) < 0.25, "{file}: median {:.3}°", mikk.quantile(0.5));
+        assert!(
+            mikk.quantile(0.5) < 0.25,
+            "{file}: median {:.3}°",
+            mikk.quantile(0.5)
+        );
         assert!(mikk.share_within(5.0) > 0.98, "{file}");
         if file.contains("WaterBottle") {
             // 33 of 2,549 vertices (1.3 %) are more than 30° off and lift the

@@ -254,6 +254,7 @@ fn draw_chart(rows: &[Row], path: &Path) -> Result<(), String> {
         caption: "pick latency (median) vs instanced triangles",
         x_desc: "instances × triangles per model",
         y_desc: "ns per pick",
+        legend: plotters::chart::SeriesLabelPosition::UpperLeft,
     };
     log_log(&root, &labels, &series).map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))

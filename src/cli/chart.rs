@@ -20,10 +20,34 @@ pub struct Labels<'a> {
     pub x_desc: &'a str,
     /// y axis description.
     pub y_desc: &'a str,
+    /// Where the legend goes (where the lines are not).
+    pub legend: SeriesLabelPosition,
 }
 
-/// Draws `series` on log–log axes spanning every point (with a 0.7–1.4×
-/// margin) into `area`. Colours follow the series' order (`Palette99`).
+/// An axis value with at most three significant digits, in exponent form
+/// outside 0.01..1e4; empty unless its leading digit is 1, 2 or 5 (a log
+/// axis gets a tick at every multiple of its decade, too many to label).
+fn tick(v: &f64) -> String {
+    let a = v.abs();
+    let lead = a / 10f64.powf(a.log10().floor());
+    // Ticks are computed in floating point: allow for rounding.
+    if a != 0.0
+        && ![1.0, 2.0, 5.0, 10.0]
+            .iter()
+            .any(|d| (lead - d).abs() < 1e-6)
+    {
+        return String::new();
+    }
+    if a != 0.0 && !(0.01..1e4).contains(&a) {
+        format!("{v:.0e}")
+    } else {
+        let digits = (-a.max(1e-300).log10().floor() as i32).clamp(0, 4) as usize;
+        format!("{v:.digits$}")
+    }
+}
+
+/// Draws `series` on log–log axes spanning every point (y with a 0.7–1.4×
+/// margin, x widened to whole decades) into `area`. Colours follow the series' order (`Palette99`).
 pub fn log_log<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     labels: &Labels,
@@ -41,7 +65,13 @@ pub fn log_log<DB: DrawingBackend>(
             lo * 0.7..hi * 1.4
         }
     };
-    let x_range = range(&mut all().map(|p| p.0));
+    // Whole decades on x: plotters' log axis labels only powers of ten (and
+    // their multiples) it finds inside the range, and may find none in a
+    // range narrower than a decade.
+    let decades = |r: std::ops::Range<f64>| {
+        10f64.powf(r.start.log10().floor())..10f64.powf(r.end.log10().ceil())
+    };
+    let x_range = decades(range(&mut all().map(|p| p.0)));
     let y_range = range(&mut all().map(|p| p.1));
     let mut chart = ChartBuilder::on(area)
         .caption(labels.caption, ("sans-serif", 22))
@@ -54,6 +84,8 @@ pub fn log_log<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(labels.x_desc)
         .y_desc(labels.y_desc)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .draw()
         .map_err(|e| err(&e))?;
     for (i, s) in series.iter().enumerate() {
@@ -71,6 +103,7 @@ pub fn log_log<DB: DrawingBackend>(
     }
     chart
         .configure_series_labels()
+        .position(labels.legend.clone())
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()

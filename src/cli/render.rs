@@ -68,8 +68,8 @@ const BUMP_TILT: f32 = 1.0;
 fn procedural_bump() -> Result<NormalMap, String> {
     let n = BUMP_TEXELS;
     let phase = |i: usize| std::f32::consts::TAU * BUMP_FREQUENCY * (i as f32 + 0.5) / n as f32;
-    let heights =
-        HeightMap::from_fn(n, n, |i, j| phase(i).sin() * phase(j).sin()).map_err(|e| e.to_string())?;
+    let heights = HeightMap::from_fn(n, n, |i, j| phase(i).sin() * phase(j).sin())
+        .map_err(|e| e.to_string())?;
     // Heights in [−1, 1]; the steepest texel step is 2π·f/n, so this strength
     // makes the steepest tangent-space slope BUMP_TILT.
     let strength = BUMP_TILT * n as f32 / (std::f32::consts::TAU * BUMP_FREQUENCY);
@@ -155,7 +155,9 @@ fn write_png(path: &Path, size: (u32, u32), columns: u32, panels: &[Panel]) -> R
             .map_err(|e| err(&e))?;
     }
     let root = backend.into_drawing_area();
-    let font = ("sans-serif", (size.1 / 14).clamp(10, 28)).into_font().color(&WHITE);
+    let font = ("sans-serif", (size.1 / 14).clamp(10, 28))
+        .into_font()
+        .color(&WHITE);
     for (k, panel) in panels.iter().enumerate() {
         if panel.label.is_empty() {
             continue;
@@ -254,9 +256,7 @@ mod tests {
     fn the_teapot_is_drawn_lit_on_the_background() {
         let mut scene = Scene::new();
         let model = scene.add_model(Model::new(teapot_with(None).unwrap()));
-        scene
-            .add_instance(model, glam::Affine3A::IDENTITY)
-            .unwrap();
+        scene.add_instance(model, glam::Affine3A::IDENTITY).unwrap();
         // Looking down −z at the teapot's body, the light from the upper
         // left front: the body's upper left is lit more than its lower right.
         let camera = Camera::look_at(
@@ -275,7 +275,10 @@ mod tests {
         let lower_right = pixel(&pixels, w, 34, 23);
         assert_ne!(upper_left, BACKGROUND);
         assert_ne!(lower_right, BACKGROUND);
-        assert!(upper_left[0] > lower_right[0], "{upper_left:?} {lower_right:?}");
+        assert!(
+            upper_left[0] > lower_right[0],
+            "{upper_left:?} {lower_right:?}"
+        );
         // The bump changes the shading but keeps the silhouette.
         let bump = procedural_bump().unwrap();
         let bumped = render(&scene, &camera, (w, h), Some(&bump));
@@ -289,7 +292,9 @@ mod tests {
     fn every_figure4_mesh_has_tangents() {
         for (method, _) in FIGURE4 {
             let mesh = teapot_with(method).unwrap();
-            assert!(mesh.tangents().is_some_and(|t| t.iter().all(|t| t.is_finite())));
+            assert!(mesh
+                .tangents()
+                .is_some_and(|t| t.iter().all(|t| t.is_finite())));
         }
     }
 }

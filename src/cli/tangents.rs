@@ -2,7 +2,7 @@
 //! on analytic surfaces ([`raypick::surfaces`]) and on the built-in teapot's
 //! Bezier patches ([`raypick::eval_patch`]), at resolutions each twice as
 //! fine; a Markdown table, the convergence per halving, the issue's targets,
-//! and `tangents.svg` (error against edge length, log–log, one line per
+//! and `tangents.svg` (error against resolution, log–log, one line per
 //! method, one panel per surface).
 
 use std::io::Write;
@@ -73,6 +73,13 @@ impl Case {
         }
     }
 
+    fn x_desc(self) -> &'static str {
+        match self {
+            Case::Teapot => "quads per patch side",
+            _ => "cells along u",
+        }
+    }
+
     fn failure(self) -> bool {
         matches!(
             self,
@@ -92,12 +99,12 @@ impl Case {
     }
 }
 
-/// One rung of a ladder: the mesh, its label, its relative edge length, and
-/// for the teapot the patch of each vertex.
+/// One rung of a ladder: the mesh, its label, its cells along the finer
+/// direction, and for the teapot the patch of each vertex.
 struct Rung {
     mesh: SurfaceMesh,
     label: String,
-    edge: f64,
+    cells: usize,
     patches: Option<Vec<u16>>,
 }
 
@@ -108,7 +115,7 @@ impl Case {
         let grid = |mesh: SurfaceMesh| Rung {
             mesh,
             label: format!("{}×{k}", 2 * k),
-            edge: 1.0 / (2 * k) as f64,
+            cells: 2 * k,
             patches: None,
         };
         match self {
@@ -120,7 +127,7 @@ impl Case {
             Case::CollapsedStrip => Rung {
                 mesh: collapsed_uv_strip(3 * k),
                 label: format!("{}×1", 3 * k),
-                edge: 1.0 / (3 * k) as f64,
+                cells: 3 * k,
                 patches: None,
             },
             Case::Teapot => {
@@ -128,7 +135,7 @@ impl Case {
                 Rung {
                     mesh,
                     label: format!("n = {k}"),
-                    edge: 1.0 / k as f64,
+                    cells: k,
                     patches: Some(patches),
                 }
             }
@@ -203,7 +210,11 @@ impl Samples {
         let rank = |q: f64| self.angles[((q * n as f64).ceil() as usize).clamp(1, n) - 1];
         TangentErrorStats {
             count: self.count,
-            mean_deg: if n == 0 { 0.0 } else { self.angles.iter().sum::<f64>() / n as f64 },
+            mean_deg: if n == 0 {
+                0.0
+            } else {
+                self.angles.iter().sum::<f64>() / n as f64
+            },
             p99_deg: if n == 0 { 0.0 } else { rank(0.99) },
             max_deg: if n == 0 { 0.0 } else { rank(1.0) },
             wrong_handedness: self.wrong_handedness,
@@ -249,7 +260,8 @@ fn teapot_points(
                 continue;
             }
             let (_, generated, _) = orthonormal_frame(n, t.truncate(), t.w);
-            set.angles.push(angle_deg(generated.as_dvec3(), ds.as_dvec3()));
+            set.angles
+                .push(angle_deg(generated.as_dvec3(), ds.as_dvec3()));
             // The exact frame is right-handed (w = +1) everywhere.
             set.wrong_handedness += usize::from(t.w < 0.0);
         }
@@ -304,8 +316,9 @@ impl From<TangentErrorStats> for StatsJson {
 struct Row {
     surface: &'static str,
     resolution: String,
-    /// Relative edge length (1 / cells along the finer direction).
-    edge: f64,
+    /// Cells along the finer direction (quads per patch side on the teapot):
+    /// the edge length is proportional to its inverse.
+    cells: usize,
     triangles: usize,
     method: String,
     interior_vertices: StatsJson,
@@ -347,7 +360,7 @@ pub fn run(args: &AccuracyArgs, out: &mut impl Write) -> Result<(), String> {
                 let row = Row {
                     surface: case.name(),
                     resolution: rung.label.clone(),
-                    edge: rung.edge,
+                    cells: rung.cells,
                     triangles: rung.mesh.triangles.len(),
                     method: format!("{method:?}"),
                     interior_vertices: a.interior_vertices.into(),
@@ -381,7 +394,11 @@ fn table(rows: &[Row]) -> String {
          |---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
-        let (v, p, b) = (&r.interior_vertices, &r.interior_points, &r.boundary_vertices);
+        let (v, p, b) = (
+            &r.interior_vertices,
+            &r.interior_points,
+            &r.boundary_vertices,
+        );
         s += &format!(
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.0} |\n",
             r.surface,
@@ -452,24 +469,31 @@ fn summary(rows: &[Row]) -> String {
         .map(|w| w[0].interior_points.mean_deg / w[1].interior_points.mean_deg)
         .fold(f64::INFINITY, f64::min);
     let default = format!("{:?}", TangentMethod::default());
-    let failures: Vec<&Row> = rows
-        .iter()
-        .filter(|r| r.method == default && Case::ALL.iter().any(|c| c.failure() && c.name() == r.surface))
-        .collect();
-    let nan: usize = failures.iter().map(|r| r.nan_count()).sum();
-    let wrong: usize = failures.iter().map(|r| r.wrong_handedness()).sum();
     let verdict = |ok: bool| if ok { "met" } else { "NOT met" };
     s += &format!(
-        "\nTargets:\n- Lengyel converges on the torus: smallest ratio per halving {worst:.2} (≥ 3: {}).\n- {default} on the failure meshes (UV sphere poles, mirrored-UV torus, collapsed-UV strip), every rung: {nan} NaN, {wrong} wrong handedness ({}).\n",
+        "\nTargets:\n- Lengyel converges on the torus: smallest ratio per halving {worst:.2} (≥ 3: {}).\n- {default} on the failure meshes, all rungs (NaN; wrong w at interior vertices, interior points, boundary vertices, boundary points):\n",
         verdict(worst >= 3.0),
-        verdict(nan == 0 && wrong == 0),
     );
+    for case in Case::ALL.into_iter().filter(|c| c.failure()) {
+        let rungs = ladder(rows, case.name(), &default);
+        let sum = |f: &dyn Fn(&Row) -> usize| rungs.iter().map(|r| f(r)).sum::<usize>();
+        s += &format!(
+            "  - {}: {} NaN; wrong w {} / {} / {} / {}\n",
+            case.name(),
+            sum(&|r| r.nan_count()),
+            sum(&|r| r.interior_vertices.wrong_handedness),
+            sum(&|r| r.interior_points.wrong_handedness),
+            sum(&|r| r.boundary_vertices.wrong_handedness),
+            sum(&|r| r.boundary_points.wrong_handedness),
+        );
+    }
     s
 }
 
 /// `tangents.svg`: one panel per surface (the collapsed strip left out: its
 /// interior is a flat patch every UV-based method gets exactly), mean
-/// interior-point error against edge length, one line per method.
+/// interior-point error against resolution (cells along the finer direction:
+/// halving the edge doubles it), one line per method.
 fn chart(rows: &[Row], path: &std::path::Path) -> Result<(), String> {
     use plotters::prelude::*;
     let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
@@ -487,14 +511,20 @@ fn chart(rows: &[Row], path: &std::path::Path) -> Result<(), String> {
                 name: format!("{m:?}"),
                 points: ladder(rows, case.name(), &format!("{m:?}"))
                     .iter()
-                    .map(|r| (r.edge, r.interior_points.mean_deg.max(CHART_FLOOR_DEG)))
+                    .map(|r| {
+                        (
+                            r.cells as f64,
+                            r.interior_points.mean_deg.max(CHART_FLOOR_DEG),
+                        )
+                    })
                     .collect(),
             })
             .collect();
         let labels = Labels {
             caption: case.name(),
-            x_desc: "edge length (1 / cells)",
-            y_desc: "mean angle error at points, °",
+            x_desc: case.x_desc(),
+            y_desc: "mean angle error at interior points, °",
+            legend: SeriesLabelPosition::LowerLeft,
         };
         log_log(area, &labels, &series).map_err(|e| err(&e))?;
     }
