@@ -291,7 +291,7 @@ mod tests {
         let f = TangentFrame {
             normal: Vec3::new(1.0, 1.0, 0.0).normalize(),
             tangent: Vec3::new(1.0, -1.0, 0.0).normalize(),
-            bitangent: Vec3::Z,
+            bitangent: -Vec3::Z, // cross(n, t)
             handedness: 1.0,
         };
         let g = f.transformed(m);
