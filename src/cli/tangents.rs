@@ -421,10 +421,12 @@ fn table(rows: &[Row]) -> String {
     s
 }
 
-/// An angle with three significant digits.
+/// An angle with three significant digits (two below 0.001°).
 fn deg(x: f64) -> String {
     if x == 0.0 {
         "0".into()
+    } else if x < 1e-3 {
+        format!("{x:.1e}")
     } else if x >= 100.0 {
         format!("{x:.0}")
     } else {
