@@ -29,19 +29,21 @@ pub struct Labels<'a> {
 /// axis gets a tick at every multiple of its decade, too many to label).
 fn tick(v: &f64) -> String {
     let a = v.abs();
+    if a == 0.0 {
+        return "0".into();
+    }
     let lead = a / 10f64.powf(a.log10().floor());
     // Ticks are computed in floating point: allow for rounding.
-    if a != 0.0
-        && ![1.0, 2.0, 5.0, 10.0]
-            .iter()
-            .any(|d| (lead - d).abs() < 1e-6)
+    if ![1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .any(|d| (lead - d).abs() < 1e-6)
     {
         return String::new();
     }
-    if a != 0.0 && !(0.01..1e4).contains(&a) {
+    if !(0.01..1e4).contains(&a) {
         format!("{v:.0e}")
     } else {
-        let digits = (-a.max(1e-300).log10().floor() as i32).clamp(0, 4) as usize;
+        let digits = (-a.log10().floor() as i32).clamp(0, 4) as usize;
         format!("{v:.digits$}")
     }
 }
@@ -109,4 +111,21 @@ pub fn log_log<DB: DrawingBackend>(
         .draw()
         .map_err(|e| err(&e))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tick;
+
+    #[test]
+    fn ticks_label_one_two_five_only() {
+        assert_eq!(tick(&20.0), "20");
+        assert_eq!(tick(&30.000000000000004), "");
+        assert_eq!(tick(&0.1), "0.1");
+        assert_eq!(tick(&0.05), "0.05");
+        assert_eq!(tick(&100.0), "100");
+        assert_eq!(tick(&1e6), "1e6");
+        assert_eq!(tick(&0.001), "1e-3");
+        assert_eq!(tick(&0.0), "0");
+    }
 }

@@ -532,3 +532,44 @@ fn chart(rows: &[Row], path: &std::path::Path) -> Result<(), String> {
     }
     root.present().map_err(|e| err(&e))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_teapot_oracle_tells_good_tangents_from_bad() {
+        // If the points were compared against the wrong patch or parameter,
+        // no method would converge; if the comparison were blind, cross-axis
+        // would not be ~90° off.
+        let coarse = measure(&Case::Teapot.rung(8), TangentMethod::Lengyel);
+        let fine = measure(&Case::Teapot.rung(16), TangentMethod::Lengyel);
+        let (c, f) = (coarse.interior_points, fine.interior_points);
+        assert_eq!(f.count, 4 * fine_triangles_all_interior(16));
+        assert!(f.mean_deg < 0.5, "{f:?}");
+        assert!(c.mean_deg / f.mean_deg > 3.0, "{c:?} {f:?}");
+        assert_eq!(f.wrong_handedness + f.nan_count, 0);
+        let cross = measure(&Case::Teapot.rung(8), TangentMethod::CrossAxis);
+        assert!(cross.interior_points.mean_deg > 45.0, "{cross:?}");
+    }
+
+    /// Triangles of the `n` teapot none of whose corners lies on a collapsed
+    /// patch edge: the triangles `teapot_points` samples as interior.
+    fn fine_triangles_all_interior(n: usize) -> usize {
+        let (mesh, _) = teapot_surface(n);
+        mesh.triangles
+            .iter()
+            .filter(|tri| tri.iter().all(|&i| mesh.interior[i as usize]))
+            .count()
+    }
+
+    #[test]
+    fn angles_print_with_three_significant_digits() {
+        assert_eq!(deg(0.0), "0");
+        assert_eq!(deg(0.00000779), "7.8e-6");
+        assert_eq!(deg(0.0489), "0.0489");
+        assert_eq!(deg(1.234), "1.23");
+        assert_eq!(deg(28.94), "28.9");
+        assert_eq!(deg(179.6), "180");
+    }
+}
