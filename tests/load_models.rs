@@ -318,7 +318,8 @@ fn obj_models_are_identity_instances_in_tobj_order() {
 #[test]
 fn attributes_match_the_manifest() {
     // TANGENT handedness as supplied: w = −1 on 80 (NormalTangentMirrorTest)
-    // and 82 (WaterBottle) vertices.
+    // and 82 (WaterBottle) vertices; the loader negates w into raypick's
+    // convention (bitangent along +∂P/∂v), so those are the w > 0 ones here.
     for (file, mirrored) in [
         (
             "gltf/NormalTangentMirrorTest/NormalTangentMirrorTest.glb",
@@ -330,7 +331,7 @@ fn attributes_match_the_manifest() {
         let mesh = only_model(&loaded.scene);
         let tangents = mesh.tangents().expect("TANGENT");
         assert_eq!(
-            tangents.iter().filter(|t| t.w < 0.0).count(),
+            tangents.iter().filter(|t| t.w > 0.0).count(),
             mirrored,
             "{file}"
         );
