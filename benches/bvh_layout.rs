@@ -1,0 +1,93 @@
+//! BVH2 against CWBVH for single rays (issue: pick the faster for single
+//! rays as the default). Same mesh (a 100k-triangle teapot), same rays, same
+//! watertight kernel in every closure; only the tree and its traversal
+//! differ:
+//! - `raypick`: `Scene::cast_ray` on one identity instance (obvhs BVH2, our
+//!   conservative nearest-first traversal, plus the instance overhead);
+//! - `obvhs-bvh2`: obvhs's own `Bvh2::ray_traverse`;
+//! - `obvhs-cwbvh`: obvhs's 8-wide compressed `CwBvh::ray_traverse`.
+//!
+//! obvhs's traversals are not conservative and CWBVH ignores `t_min` below
+//! 1e-4 (ARCHITECTURE.md): this measures what their speed would buy.
+
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use glam::Vec3A;
+use obvhs::{
+    bvh2::builder::build_bvh2_from_tris, cwbvh::builder::build_cwbvh_from_tris, ray::RayHit,
+    triangle::Triangle, BvhBuildParams,
+};
+use raypick::workload::{camera_rays, grid_scene};
+use raypick::{watertight, RayCastSettings, ShearedRay};
+
+fn layouts(c: &mut Criterion) {
+    let w = grid_scene(1, 100_000, 1);
+    let rays = camera_rays(&w.scene, &w.camera, 4096, 2);
+    let mesh = w.scene.models()[0].mesh().clone();
+    let inst = w
+        .scene
+        .instances()
+        .next()
+        .expect("one instance")
+        .1
+        .world_from_local;
+    // obvhs works in model space: move the rays there once, outside the timing.
+    let local: Vec<(Vec3A, Vec3A)> = rays
+        .iter()
+        .map(|r| {
+            let inv = inst.inverse();
+            (
+                inv.transform_point3(r.origin).into(),
+                inv.transform_vector3(r.direction).into(),
+            )
+        })
+        .collect();
+    let tris: Vec<Triangle> = (0..mesh.triangles().len())
+        .map(|i| {
+            let [v0, v1, v2] = mesh.triangle_positions(i).map(Vec3A::from);
+            Triangle { v0, v1, v2 }
+        })
+        .collect();
+    let params = BvhBuildParams::medium_build();
+    let bvh2 = build_bvh2_from_tris(&tris, params, &mut Duration::default());
+    let cwbvh = build_cwbvh_from_tris(&tris, params, &mut Duration::default());
+    let kernel = |sr: &ShearedRay, tri: &Triangle, t_max: f32| {
+        watertight(sr, [tri.v0, tri.v1, tri.v2], 0.0, t_max).map_or(f32::INFINITY, |h| h.t)
+    };
+    let mut group = c.benchmark_group("bvh_layout");
+    let settings = RayCastSettings::default();
+    let mut i = 0;
+    group.bench_function("raypick", |b| {
+        b.iter(|| {
+            i = (i + 1) % rays.len();
+            w.scene.cast_ray(&rays[i], &settings)
+        })
+    });
+    group.bench_function("obvhs-bvh2", |b| {
+        b.iter(|| {
+            i = (i + 1) % local.len();
+            let (o, d) = local[i];
+            let sr = ShearedRay::new(o, d);
+            let mut hit = RayHit::none();
+            bvh2.ray_traverse(obvhs::ray::Ray::new_inf(o, d), &mut hit, |ray, id| {
+                kernel(&sr, &tris[bvh2.primitive_indices[id] as usize], ray.tmax)
+            })
+        })
+    });
+    group.bench_function("obvhs-cwbvh", |b| {
+        b.iter(|| {
+            i = (i + 1) % local.len();
+            let (o, d) = local[i];
+            let sr = ShearedRay::new(o, d);
+            let mut hit = RayHit::none();
+            cwbvh.ray_traverse(obvhs::ray::Ray::new_inf(o, d), &mut hit, |ray, id| {
+                kernel(&sr, &tris[cwbvh.primitive_indices[id] as usize], ray.tmax)
+            })
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, layouts);
+criterion_main!(benches);
