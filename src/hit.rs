@@ -5,7 +5,7 @@ use glam::{DAffine3, Mat3, Vec2, Vec3};
 use crate::model::ModelHit;
 use crate::normal_map::{perturb_normal_at, NormalMap};
 use crate::scene::{Instance, InstanceId, ModelId, Scene};
-use crate::tangent::{orthonormal_frame, tangent_from_frame};
+use crate::tangent::{interpolated_tangent, orthonormal_frame, tangent_from_frame};
 
 /// An orthonormal shading frame at a hit, in world space.
 ///
@@ -173,8 +173,13 @@ impl Scene {
                 .map(|ns| mix3(tri.map(|i| ns[i])))
                 .filter(|n| n.length_squared() > 0.0)
                 .unwrap_or(local_ng.normalize_or_zero().as_vec3());
-            let [a, b, c] = tri.map(|i| tangents[i]);
-            let t4 = a * w[0] as f32 + b * w[1] as f32 + c * w[2] as f32;
+            let t4 = interpolated_tangent(
+                corners,
+                mesh.uvs().map(|uvs| tri.map(|i| uvs[i])),
+                tri.map(|i| tangents[i]),
+                local_n,
+                w.map(|x| x as f32),
+            );
             let handedness = det_sign * if t4.w < 0.0 { -1.0 } else { 1.0 };
             let n = normal_matrix * local_n;
             let t = m * t4.truncate();

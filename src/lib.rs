@@ -70,7 +70,9 @@ pub use mesh::{Mesh, MeshError};
 pub use model::Model;
 pub use query::{Backfaces, Kernel, Ray, RayCastSettings};
 pub use scene::{Instance, InstanceId, ModelId, Scene, SceneError, Source};
-pub use tangent::{generate_tangents, orthonormal_frame, tangent_from_frame, TangentMethod};
+pub use tangent::{
+    generate_tangents, interpolated_tangent, orthonormal_frame, tangent_from_frame, TangentMethod,
+};
 pub use teapot::{eval_patch, tessellate_teapot, TeapotMesh};
 pub use trackball::{rotate_about_origin, Trackball, TrackballDrag};
 pub use triangle::{moller_trumbore, watertight, ShearedRay, TriangleHit};

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use glam::{Vec2, Vec3, Vec4};
 
 use crate::surfaces::{SplitMix64, SurfaceMesh};
-use crate::tangent::{generate_tangents, orthonormal_frame, TangentMethod};
+use crate::tangent::{generate_tangents, interpolated_tangent, orthonormal_frame, TangentMethod};
 
 /// Angle error statistics of tangents against the exact `∂P/∂u` over one set
 /// of samples (vertices or interpolated points).
@@ -87,8 +87,14 @@ pub fn tangent_accuracy(
         for _ in 0..points_per_triangle {
             let l = random_barycentric(&mut rng);
             let param: Vec2 = (0..3).map(|k| corners[k] * l[k]).sum();
-            let t: Vec4 = (0..3).map(|k| tangents[idx[k]] * l[k]).sum();
             let n: Vec3 = (0..3).map(|k| mesh.normals[idx[k]] * l[k]).sum();
+            let t = interpolated_tangent(
+                idx.map(|i| mesh.positions[i]),
+                Some(idx.map(|i| mesh.uvs[i])),
+                idx.map(|i| tangents[i]),
+                n,
+                l,
+            );
             let exact = mesh.eval(param);
             let generated = if t.is_finite() {
                 let (_, frame_t, _) = orthonormal_frame(n, t.truncate(), t.w);
@@ -252,6 +258,32 @@ mod tests {
             let l = random_barycentric(&mut rng);
             assert!(l.iter().all(|&x| (0.0..=1.0).contains(&x)));
             assert!((l.iter().sum::<f32>() - 1.0).abs() < 1e-6);
+        }
+    }
+}
+
+#[cfg(test)]
+mod mirror_tests {
+    use super::*;
+    use crate::surfaces::mirrored_uv_torus;
+
+    /// Regression: vertices on a UV mirror line carry one side's tangent, and
+    /// interpolating across them gave 12.6–14.5 % of the points in the
+    /// triangles touching the line the wrong handedness.
+    /// `interpolated_tangent` now uses the triangle's own frame there.
+    #[test]
+    fn no_wrong_handedness_at_points_next_to_a_uv_mirror_line() {
+        for (nu, nv) in [(16, 8), (32, 16), (64, 32)] {
+            let mesh = mirrored_uv_torus(nu, nv);
+            let a = tangent_accuracy(&mesh, TangentMethod::default(), 8, 3);
+            for (what, s) in [
+                ("interior", &a.interior_points),
+                ("mirror-line", &a.boundary_points),
+            ] {
+                assert!(s.count > 0, "{what}");
+                assert_eq!(s.wrong_handedness, 0, "{nu}x{nv} {what} points: {s:?}");
+                assert_eq!(s.nan_count, 0);
+            }
         }
     }
 }
