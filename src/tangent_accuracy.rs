@@ -60,6 +60,23 @@ pub fn tangent_accuracy(
     points_per_triangle: usize,
     seed: u64,
 ) -> TangentAccuracy {
+    tangent_accuracy_with(mesh, method, points_per_triangle, seed, |_, param| {
+        let exact = mesh.eval(param);
+        (exact.tangent, exact.handedness)
+    })
+}
+
+/// [`tangent_accuracy`] with the exact answer at interpolated points given
+/// by `exact(triangle, param)` → (∂P/∂u direction, handedness), for meshes
+/// whose surface is not one of [`crate::surfaces::Surface`] (the teapot's
+/// Bezier patches: `param` is the patch `(s, t)`).
+pub fn tangent_accuracy_with(
+    mesh: &SurfaceMesh,
+    method: TangentMethod,
+    points_per_triangle: usize,
+    seed: u64,
+    exact: impl Fn(usize, Vec2) -> (Vec3, f32),
+) -> TangentAccuracy {
     let (tangents, ns_per_triangle) = timed_generate(mesh, method);
 
     let mut interior = Samples::default();
@@ -76,7 +93,7 @@ pub fn tangent_accuracy(
     let mut rng = SplitMix64::new(seed);
     let mut interior_pts = Samples::default();
     let mut boundary_pts = Samples::default();
-    for (tri, corners) in mesh.triangles.iter().zip(&mesh.corner_params) {
+    for (index, (tri, corners)) in mesh.triangles.iter().zip(&mesh.corner_params).enumerate() {
         let idx = tri.map(|i| i as usize);
         let all_interior = idx.iter().all(|&i| mesh.interior[i]);
         let set = if all_interior {
@@ -95,14 +112,14 @@ pub fn tangent_accuracy(
                 n,
                 l,
             );
-            let exact = mesh.eval(param);
+            let (exact_tangent, exact_w) = exact(index, param);
             let generated = if t.is_finite() {
                 let (_, frame_t, _) = orthonormal_frame(n, t.truncate(), t.w);
                 frame_t.extend(if t.w < 0.0 { -1.0 } else { 1.0 })
             } else {
                 t
             };
-            set.push(generated, exact.tangent, exact.handedness);
+            set.push(generated, exact_tangent, exact_w);
         }
     }
 

@@ -414,11 +414,6 @@ fn crosscheck_on_the_built_in_teapots_has_no_disagreements() {
 /// folder is absent, as in a user's fresh clone).
 #[test]
 fn crosscheck_on_the_shared_real_models_has_no_disagreements() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/models");
-    if !root.is_dir() {
-        eprintln!("skipped: {} is absent", root.display());
-        return;
-    }
     for file in [
         "obj/stanford_bunny/stanford-bunny.obj",
         "obj/spot/spot_triangulated.obj",
@@ -429,8 +424,9 @@ fn crosscheck_on_the_shared_real_models_has_no_disagreements() {
         "gltf/SimpleInstancing/SimpleInstancing.glb",
         "gltf/WaterBottle/WaterBottle.gltf",
     ] {
-        let loaded = raypick::load_scene(&root.join(file), &raypick::LoadOptions::default())
-            .unwrap_or_else(|e| panic!("{file}: {e}"));
+        let Some(loaded) = common::load_model(file) else {
+            return;
+        };
         let report = crosscheck(&loaded.scene, 600, 33);
         eprintln!("{file}\n{report}");
         assert!(report.passed(), "{file}\n{report}");

@@ -9,31 +9,11 @@
 
 mod common;
 
-use std::path::PathBuf;
-
 use common::{agrees, oracle_all};
 use glam::Vec3;
-use raypick::{
-    load_scene, Camera, LoadOptions, LoadedScene, Projection, RayCastSettings, Scene, Source,
-};
+use raypick::{Camera, Projection, RayCastSettings, Scene, Source};
 
-fn models_dir() -> Option<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/models");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!(
-            "SKIPPED: {} not found (real test models are not part of the repository)",
-            dir.display()
-        );
-        None
-    }
-}
-
-fn load(relative: &str) -> Option<LoadedScene> {
-    let path = models_dir()?.join(relative);
-    Some(load_scene(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{relative}: {e}")))
-}
+use common::{load_model as load, models_dir};
 
 fn unique_triangles(scene: &Scene) -> usize {
     scene

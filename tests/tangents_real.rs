@@ -12,10 +12,12 @@
 //! The models are not part of the repository: where the folder is absent each
 //! test prints a notice and passes.
 
-use std::path::PathBuf;
+mod common;
+
+use common::load_model;
 
 use glam::{Vec3, Vec4};
-use raypick::{load_scene, LoadOptions, Mesh, TangentMethod};
+use raypick::{Mesh, TangentMethod};
 
 const METHODS: [TangentMethod; 5] = [
     TangentMethod::CrossAxis,
@@ -25,24 +27,9 @@ const METHODS: [TangentMethod; 5] = [
     TangentMethod::MikkTSpace,
 ];
 
-fn models_dir() -> Option<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/models");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!(
-            "SKIPPED: {} not found (real test models are not part of the repository)",
-            dir.display()
-        );
-        None
-    }
-}
-
 /// The meshes of every model of the file, as loaded.
 fn meshes(relative: &str) -> Option<Vec<Mesh>> {
-    let path = models_dir()?.join(relative);
-    let loaded =
-        load_scene(&path, &LoadOptions::default()).unwrap_or_else(|e| panic!("{relative}: {e}"));
+    let loaded = load_model(relative)?;
     Some(
         loaded
             .scene

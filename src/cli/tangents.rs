@@ -7,13 +7,15 @@
 
 use std::io::Write;
 
-use glam::{DVec3, Vec2, Vec3, Vec4};
+use glam::Vec3;
 use raypick::surfaces::{
     collapsed_uv_strip, jittered_torus, mirrored_uv_torus, torus, torus_sheared_uv, uv_sphere,
     Surface, SurfaceMesh,
 };
-use raypick::tangent_accuracy::{tangent_accuracy, TangentAccuracy, TangentErrorStats};
-use raypick::{eval_patch, generate_tangents, orthonormal_frame, tessellate_teapot, TangentMethod};
+use raypick::tangent_accuracy::{
+    tangent_accuracy, tangent_accuracy_with, TangentAccuracy, TangentErrorStats,
+};
+use raypick::{eval_patch, tessellate_teapot, TangentMethod};
 use serde::Serialize;
 
 use super::chart::{log_log, Labels, Series};
@@ -151,8 +153,8 @@ impl Case {
 /// interior.
 ///
 /// `surface` is a placeholder: [`SurfaceMesh::eval`] is never called on this
-/// mesh ([`measure`] asks [`tangent_accuracy`] for vertices only; the points
-/// are measured by [`teapot_points`] against [`eval_patch`]).
+/// mesh ([`measure`] gives [`tangent_accuracy_with`] the patches' own
+/// [`eval_patch`] as the exact answer).
 fn teapot_surface(n: usize) -> (SurfaceMesh, Vec<u16>) {
     let t = tessellate_teapot(n);
     let interior = t
@@ -185,104 +187,17 @@ fn teapot_surface(n: usize) -> (SurfaceMesh, Vec<u16>) {
     (mesh, t.patch_of_vertex)
 }
 
-/// Barycentric sample points per triangle on the teapot: the centroid and
-/// the three points halfway between it and a corner.
-const TEAPOT_POINTS: [[f32; 3]; 4] = [
-    [1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0],
-    [2.0 / 3.0, 1.0 / 6.0, 1.0 / 6.0],
-    [1.0 / 6.0, 2.0 / 3.0, 1.0 / 6.0],
-    [1.0 / 6.0, 1.0 / 6.0, 2.0 / 3.0],
-];
-
-/// Angle samples turned into [`TangentErrorStats`].
-#[derive(Default)]
-struct Samples {
-    angles: Vec<f64>,
-    count: usize,
-    wrong_handedness: usize,
-    nan_count: usize,
-}
-
-impl Samples {
-    fn stats(mut self) -> TangentErrorStats {
-        self.angles.sort_by(f64::total_cmp);
-        let n = self.angles.len();
-        let rank = |q: f64| self.angles[((q * n as f64).ceil() as usize).clamp(1, n) - 1];
-        TangentErrorStats {
-            count: self.count,
-            mean_deg: if n == 0 {
-                0.0
-            } else {
-                self.angles.iter().sum::<f64>() / n as f64
-            },
-            p99_deg: if n == 0 { 0.0 } else { rank(0.99) },
-            max_deg: if n == 0 { 0.0 } else { rank(1.0) },
-            wrong_handedness: self.wrong_handedness,
-            nan_count: self.nan_count,
-        }
-    }
-}
-
-/// Interpolated points on the teapot (interior triangles, the others), as
-/// [`tangent_accuracy`] does on the analytic surfaces: tangents, normals and
-/// `w` interpolated, the tangent Gram–Schmidt'ed, compared with the exact
-/// `∂P/∂s` of [`eval_patch`] at the interpolated `(s, t)` (which is exact:
-/// the UVs are the patch parameters).
-fn teapot_points(
-    mesh: &SurfaceMesh,
-    patches: &[u16],
-    method: TangentMethod,
-) -> (TangentErrorStats, TangentErrorStats) {
-    let tangents = generate_tangents(
-        method,
-        &mesh.positions,
-        &mesh.normals,
-        &mesh.uvs,
-        &mesh.triangles,
-    );
-    let (mut interior, mut boundary) = (Samples::default(), Samples::default());
-    for tri in &mesh.triangles {
-        let idx = tri.map(|i| i as usize);
-        let set = if idx.iter().all(|&i| mesh.interior[i]) {
-            &mut interior
-        } else {
-            &mut boundary
-        };
-        let patch = usize::from(patches[idx[0]]);
-        for l in TEAPOT_POINTS {
-            let uv: Vec2 = (0..3).map(|k| mesh.uvs[idx[k]] * l[k]).sum();
-            let t: Vec4 = (0..3).map(|k| tangents[idx[k]] * l[k]).sum();
-            let n: Vec3 = (0..3).map(|k| mesh.normals[idx[k]] * l[k]).sum();
-            let (_, ds, _) = eval_patch(patch, uv.x, uv.y);
-            set.count += 1;
-            if !t.is_finite() {
-                set.nan_count += 1;
-                continue;
-            }
-            let (_, generated, _) = orthonormal_frame(n, t.truncate(), t.w);
-            set.angles
-                .push(angle_deg(generated.as_dvec3(), ds.as_dvec3()));
-            // The exact frame is right-handed (w = +1) everywhere.
-            set.wrong_handedness += usize::from(t.w < 0.0);
-        }
-    }
-    (interior.stats(), boundary.stats())
-}
-
-/// Angle between two vectors in degrees, accurate for small angles.
-fn angle_deg(a: DVec3, b: DVec3) -> f64 {
-    a.cross(b).length().atan2(a.dot(b)).to_degrees()
-}
-
 /// One method on one rung.
 fn measure(rung: &Rung, method: TangentMethod) -> TangentAccuracy {
     match &rung.patches {
         None => tangent_accuracy(&rung.mesh, method, POINTS_PER_TRIANGLE, SEED),
+        // The teapot's exact ∂P/∂s is its patch's at the interpolated (s, t)
+        // (the UVs are the patch parameters; the frame is right-handed).
         Some(patches) => {
-            let mut accuracy = tangent_accuracy(&rung.mesh, method, 0, SEED);
-            (accuracy.interior_points, accuracy.boundary_points) =
-                teapot_points(&rung.mesh, patches, method);
-            accuracy
+            tangent_accuracy_with(&rung.mesh, method, POINTS_PER_TRIANGLE, SEED, |tri, st| {
+                let patch = usize::from(patches[rung.mesh.triangles[tri][0] as usize]);
+                (eval_patch(patch, st.x, st.y).1.normalize_or_zero(), 1.0)
+            })
         }
     }
 }

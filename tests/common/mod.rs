@@ -694,3 +694,28 @@ pub fn point_error(scene: &Scene, hit: &Hit) -> (f64, f64) {
     );
     (distance, 16.0 * f32::EPSILON as f64 * s)
 }
+
+/// `../shared/models` (the real test models, not part of the repository), or
+/// `None` with a printed notice where it is absent (a user's fresh clone).
+pub fn models_dir() -> Option<std::path::PathBuf> {
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/models");
+    if dir.is_dir() {
+        Some(dir)
+    } else {
+        eprintln!(
+            "SKIPPED: {} not found (real test models are not part of the repository)",
+            dir.display()
+        );
+        None
+    }
+}
+
+/// A real model loaded from [`models_dir`] (`None` where it is absent); a
+/// load error fails the test.
+pub fn load_model(relative: &str) -> Option<raypick::LoadedScene> {
+    let path = models_dir()?.join(relative);
+    Some(
+        raypick::load_scene(&path, &raypick::LoadOptions::default())
+            .unwrap_or_else(|e| panic!("{relative}: {e}")),
+    )
+}
