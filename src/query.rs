@@ -149,6 +149,23 @@ impl Scene {
         best.map(|(index, mh)| self.hit_record(index, mh))
     }
 
+    /// The closest hit of every ray, in order: a batch (marquee selection,
+    /// hover over many points, rendering). With the `parallel` feature the
+    /// rays are split across rayon's threads; the answers are the same.
+    pub fn cast_rays(&self, rays: &[Ray], settings: &RayCastSettings) -> Vec<Option<Hit>> {
+        #[cfg(feature = "parallel")]
+        {
+            use rayon::prelude::*;
+            rays.par_iter()
+                .map(|r| self.cast_ray(r, settings))
+                .collect()
+        }
+        #[cfg(not(feature = "parallel"))]
+        {
+            rays.iter().map(|r| self.cast_ray(r, settings)).collect()
+        }
+    }
+
     /// `true` when anything is hit in range (occlusion / visibility): stops
     /// at the first hit found.
     pub fn intersects(&self, ray: &Ray, settings: &RayCastSettings) -> bool {

@@ -285,3 +285,36 @@ fn invalid_rays_and_t_ranges_give_no_hit_and_no_panic() {
     assert!(empty.cast_ray(&good, &s).is_none() && !empty.intersects(&good, &s));
     assert!(empty.cast_ray_all(&good, &s).is_empty());
 }
+
+/// `cast_rays` (rayon with the `parallel` feature) answers each ray exactly
+/// as `cast_ray` does, in order.
+#[test]
+fn batch_queries_equal_single_queries_in_order() {
+    let scene = raypick::default_scene();
+    let camera = raypick::Camera::look_at(
+        glam::Vec3::new(0.0, 3.0, 14.0),
+        glam::Vec3::new(0.0, 0.7, 0.0),
+        glam::Vec3::Y,
+        raypick::Projection::Perspective { fov_y: 0.8 },
+    )
+    .unwrap();
+    let rays: Vec<Ray> = (0..2000)
+        .map(|i| {
+            camera.ray_through_pixel(
+                (i % 50) as f32 * 16.0 + 0.5,
+                (i / 50) as f32 * 15.0 + 0.5,
+                800,
+                600,
+            )
+        })
+        .collect();
+    let settings = RayCastSettings::default();
+    let batch = scene.cast_rays(&rays, &settings);
+    assert_eq!(batch.len(), rays.len());
+    let mut hits = 0;
+    for (ray, got) in rays.iter().zip(&batch) {
+        assert_eq!(*got, scene.cast_ray(ray, &settings));
+        hits += got.is_some() as usize;
+    }
+    assert!(hits > 50, "{hits}");
+}
