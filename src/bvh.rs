@@ -14,7 +14,7 @@ use std::mem::MaybeUninit;
 use std::ops::ControlFlow;
 use std::time::Duration;
 
-use glam::{BVec3A, Vec3A};
+use glam::{BVec3A, Vec3A, Vec4};
 
 use obvhs::{
     aabb::Aabb as ObvhsAabb, bvh2::builder::build_bvh2, bvh2::Bvh2, splits::split_aabbs_preset,
@@ -266,6 +266,269 @@ pub(crate) fn traverse(
     }
 }
 
+/// A 4-wide BVH collapsed from obvhs's BVH2 after the build, for the model
+/// level (FACTS: one SIMD test of four child boxes does the work of three
+/// BVH2 node visits). The BVH2's `primitive_indices` (leaf slots) are kept by
+/// the caller: leaves here are ranges of those slots.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Bvh4 {
+    /// Inner nodes; the root is `nodes[0]` (empty for an empty BVH2).
+    nodes: Vec<Node4>,
+    /// The most entries the traversal stack can hold (see `collapse`).
+    stack_bound: usize,
+}
+
+/// One inner node: the boxes of its (up to) four children, structure of
+/// arrays so that one `Vec4` operation handles all four, and what each child
+/// is. 128 bytes.
+#[derive(Clone, Copy, Debug)]
+struct Node4 {
+    /// `bounds[axis][0]` holds the four children's minima along `axis`,
+    /// `bounds[axis][1]` their maxima. A missing child has the empty box
+    /// `min = +∞, max = −∞`, which no ray enters (see `BoxRay4::entries`).
+    bounds: [[Vec4; 2]; 3],
+    /// Inner child: its index in `nodes`; leaf: its first slot.
+    child: [u32; 4],
+    /// Leaf child: its slot count (≥ 1); inner or missing child: 0.
+    count: [u32; 4],
+}
+
+impl Node4 {
+    const EMPTY: Self = Self {
+        bounds: [[Vec4::INFINITY, Vec4::NEG_INFINITY]; 3],
+        child: [0; 4],
+        count: [0; 4],
+    };
+
+    fn set_lane(&mut self, lane: usize, b: &ObvhsAabb, child: u32, count: u32) {
+        for axis in 0..3 {
+            self.bounds[axis][0][lane] = b.min[axis];
+            self.bounds[axis][1][lane] = b.max[axis];
+        }
+        self.child[lane] = child;
+        self.count[lane] = count;
+    }
+}
+
+/// A [`BoxRay`] splatted for four boxes at once.
+struct BoxRay4 {
+    origin: [Vec4; 3],
+    inv_dir: [Vec4; 3],
+    /// Per axis, whether the direction is negative: `bounds[axis][negative]`
+    /// is then the near plane (a `bool` index, so no bounds check).
+    negative: [bool; 3],
+}
+
+impl BoxRay4 {
+    fn new(ray: &BoxRay) -> Self {
+        let n = ray.negative;
+        Self {
+            origin: [0, 1, 2].map(|a| Vec4::splat(ray.origin[a])),
+            inv_dir: [0, 1, 2].map(|a| Vec4::splat(ray.inv_dir[a])),
+            negative: [n.test(0), n.test(1), n.test(2)],
+        }
+    }
+
+    /// Lane by lane the same test as [`BoxRay::entry`] (the same rounded
+    /// operations, so the same verdicts and entry values; only the sign of a
+    /// zero entry may differ, as `max(−0, +0)` depends on operand order):
+    /// the entry distances, and the mask of the lanes the ray enters within
+    /// `[t_min, t_max]`.
+    ///
+    /// Numerics, per axis `a` and lane:
+    /// - `(plane − o)·(1/d)`: IEEE reciprocal, `1/±0 = ±∞`, so an
+    ///   axis-parallel ray gets `±∞` outside the slab and is culled exactly.
+    /// - NaN (`0·∞`: origin on a plane of a zero direction component) is
+    ///   ignored: each `max`/`min` puts the possibly-NaN operand first, and
+    ///   SSE `maxps`/`minps` (and glam's scalar fallback) return the second
+    ///   operand, which is never NaN (it starts as the `t_min`/`t_max`
+    ///   splat). The origin is then on the slab's face, so the slab must not
+    ///   constrain the interval.
+    /// - The exit is scaled by `EXIT_SLACK` (`1 + 2γ(3)`) so that the three
+    ///   roundings (subtraction, reciprocal, product) can never cull a box the
+    ///   ray truly meets: conservative, as pbrt proves.
+    /// - A missing child (`min = +∞, max = −∞`) gets a near distance of `+∞`
+    ///   and a far one of `−∞` on every axis whatever the sign of `d` (the
+    ///   difference with a finite origin stays infinite, never `0·∞`), so
+    ///   `entry ≤ exit` fails for any `t_min`, `t_max`.
+    /// - Ties are kept: `entry ≤ exit` admits a box whose entry equals
+    ///   `t_max`.
+    #[inline(always)]
+    fn entries(&self, node: &Node4, t_min: Vec4, t_max: f32) -> (Vec4, u32) {
+        let mut entry = t_min;
+        let mut exit = Vec4::splat(t_max);
+        for a in 0..3 {
+            let neg = self.negative[a];
+            let near = node.bounds[a][neg as usize];
+            let far = node.bounds[a][!neg as usize];
+            let t_near = (near - self.origin[a]) * self.inv_dir[a];
+            let t_far = (far - self.origin[a]) * self.inv_dir[a] * EXIT_SLACK;
+            entry = t_near.max(entry);
+            exit = t_far.min(exit);
+        }
+        (entry, entry.cmple(exit).bitmask())
+    }
+}
+
+/// A child waiting on the traversal stack with its entry distance.
+#[derive(Clone, Copy)]
+struct Pending {
+    child: u32,
+    count: u32,
+    t: f32,
+}
+
+impl Bvh4 {
+    /// Collapses `bvh` into a 4-wide tree: each node takes its BVH2 node's
+    /// two children, then repeatedly replaces the inner child of largest
+    /// surface area by its two children while fewer than four (the usual
+    /// SAH-friendly collapse: big boxes are the ones rays enter most).
+    /// Children boxes are the BVH2's, copied exactly, so every box still
+    /// holds its primitives and the traversal stays conservative.
+    pub(crate) fn collapse(bvh: &Bvh2) -> Self {
+        let src = &bvh.nodes;
+        if src.is_empty() {
+            return Self::default();
+        }
+        let mut nodes = vec![Node4::EMPTY];
+        // (BVH2 node, BVH4 node it becomes, its depth): explicit work list,
+        // no recursion, whatever the tree's depth.
+        let mut work = vec![(0usize, 0usize, 1usize)];
+        let mut deepest = 1;
+        while let Some((n2, n4, d)) = work.pop() {
+            deepest = deepest.max(d);
+            let mut lanes: Vec<usize> = if src[n2].is_leaf() {
+                vec![n2] // a one-leaf tree: the root holds the leaf
+            } else {
+                let first = src[n2].first_index as usize;
+                vec![first, first + 1]
+            };
+            while lanes.len() < 4 {
+                let widest = lanes
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, &c)| !src[c].is_leaf())
+                    .max_by(|(_, &a), (_, &b)| {
+                        src[a]
+                            .aabb()
+                            .half_area()
+                            .total_cmp(&src[b].aabb().half_area())
+                    })
+                    .map(|(i, _)| i);
+                let Some(i) = widest else { break };
+                let first = src[lanes[i]].first_index as usize;
+                lanes[i] = first;
+                lanes.push(first + 1);
+            }
+            for (lane, &c) in lanes.iter().enumerate() {
+                let node = &src[c];
+                if node.is_leaf() {
+                    nodes[n4].set_lane(lane, node.aabb(), node.first_index, node.prim_count);
+                } else {
+                    let index = nodes.len();
+                    nodes.push(Node4::EMPTY);
+                    nodes[n4].set_lane(lane, node.aabb(), index as u32, 0);
+                    work.push((c, index, d + 1));
+                }
+            }
+        }
+        // Each inner node visited pushes at most 4 children and the next
+        // node is popped from them, so along a root-to-leaf path of
+        // `deepest` inner nodes the stack never exceeds 3·deepest + 1.
+        Self {
+            nodes,
+            stack_bound: 3 * deepest + 1,
+        }
+    }
+
+    /// The number of inner nodes.
+    pub(crate) fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Bytes held by the nodes.
+    pub(crate) fn bytes(&self) -> usize {
+        std::mem::size_of_val(self.nodes.as_slice())
+    }
+
+    /// Nearest-first stack traversal, the contract of [`traverse`]: `leaf`
+    /// is called with each slot of a leaf the ray enters and may shrink
+    /// `t_max` or break; children whose entry exceeds the current `t_max`
+    /// are skipped, equal entries are kept.
+    #[inline(always)]
+    pub(crate) fn traverse(
+        &self,
+        ray: &BoxRay,
+        t_min: f32,
+        t_max: &mut f32,
+        mut leaf: impl FnMut(usize, &mut f32) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let nodes = &self.nodes;
+        if nodes.is_empty() {
+            return ControlFlow::Continue(());
+        }
+        let ray = BoxRay4::new(ray);
+        let t_min4 = Vec4::splat(t_min);
+        // Left uninitialised like `traverse`'s stack (zeroing it cost more
+        // than a node test per traversal).
+        const INLINE: usize = 96;
+        let mut inline = [const { MaybeUninit::<Pending>::uninit() }; INLINE];
+        let mut heap = Vec::new();
+        let stack: &mut [MaybeUninit<Pending>] = if self.stack_bound <= INLINE {
+            &mut inline
+        } else {
+            heap.resize(self.stack_bound, MaybeUninit::uninit());
+            &mut heap
+        };
+        let mut len = 0;
+        let mut current = 0usize;
+        loop {
+            let node = &nodes[current];
+            let (entry, mut mask) = ray.entries(node, t_min4, *t_max);
+            let entry = entry.to_array();
+            // Push the entered children so that `stack[base..len]` is in
+            // decreasing entry order: the nearest ends on top.
+            let base = len;
+            while mask != 0 {
+                let lane = mask.trailing_zeros() as usize;
+                mask &= mask - 1;
+                let t = entry[lane];
+                let mut j = len;
+                // SAFETY: `base ≤ j − 1 < len`: written by this loop.
+                while j > base && unsafe { stack[j - 1].assume_init() }.t < t {
+                    stack[j] = stack[j - 1];
+                    j -= 1;
+                }
+                stack[j].write(Pending {
+                    child: node.child[lane],
+                    count: node.count[lane],
+                    t,
+                });
+                len += 1;
+            }
+            // Pop until an inner node still in range, running leaves on the way.
+            loop {
+                if len == 0 {
+                    return ControlFlow::Continue(());
+                }
+                len -= 1;
+                // SAFETY: entries below `len` were written by the pushes above.
+                let p = unsafe { stack[len].assume_init() };
+                if p.t > *t_max {
+                    continue;
+                }
+                if p.count == 0 {
+                    current = p.child as usize;
+                    break;
+                }
+                for slot in p.child..p.child + p.count {
+                    leaf(slot as usize, t_max)?;
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -361,5 +624,228 @@ mod tests {
         // Origin inside: entry is t_min.
         let inside = BoxRay::new(Vec3A::splat(0.5), Vec3A::X);
         assert_eq!(inside.entry(&unit_box(), 0.0, 10.0), Some(0.0));
+    }
+
+    /// A box from a seeded stream: mostly ordinary, some flat on an axis
+    /// (zero-thickness slabs, where `0·∞` lanes occur), corners on a coarse
+    /// grid so that ray origins land exactly on planes.
+    fn random_box(rng: &mut crate::surfaces::SplitMix64) -> ObvhsAabb {
+        let mut coord = || (rng.next_f32() * 8.0).floor() - 4.0;
+        let a = Vec3A::new(coord(), coord(), coord());
+        let b = Vec3A::new(coord(), coord(), coord());
+        ObvhsAabb::new(a.min(b), a.max(b))
+    }
+
+    /// A direction with some components exactly `±0`.
+    fn random_direction(rng: &mut crate::surfaces::SplitMix64) -> Vec3A {
+        let mut c = || match (rng.next_f32() * 5.0) as u32 {
+            0 => 0.0,
+            1 => -0.0,
+            _ => rng.next_f32() * 2.0 - 1.0,
+        };
+        let d = Vec3A::new(c(), c(), c());
+        if d == Vec3A::ZERO {
+            Vec3A::X
+        } else {
+            d
+        }
+    }
+
+    #[test]
+    fn four_lane_test_equals_the_scalar_slab_test() {
+        // The oracle is `BoxRay::entry`, tested above on the faces and
+        // ranges; the lane test must give the same verdict and the same
+        // entry for every lane, including 0·∞ lanes (origins on the
+        // grid of box planes with zero direction components).
+        let mut rng = crate::surfaces::SplitMix64::new(11);
+        let (mut entered, mut missed, mut zero_lanes) = (0, 0, 0);
+        for _ in 0..20_000 {
+            let boxes = [0; 4].map(|_| random_box(&mut rng));
+            let mut node = Node4::EMPTY;
+            for (lane, b) in boxes.iter().enumerate() {
+                node.set_lane(lane, b, 0, 1);
+            }
+            let o = Vec3A::new(
+                (rng.next_f32() * 12.0).floor() - 6.0,
+                (rng.next_f32() * 12.0).floor() - 6.0,
+                rng.next_f32() * 12.0 - 6.0,
+            );
+            // Aimed at the boxes' region, with some components zeroed.
+            let aim = Vec3A::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 6.0 - 3.0;
+            let zeros = random_direction(&mut rng); // keeps its ±0 components
+            let d = Vec3A::select(zeros.cmpeq(Vec3A::ZERO), zeros, aim - o);
+            let d = if d == Vec3A::ZERO { Vec3A::X } else { d };
+            zero_lanes += d.cmpeq(Vec3A::ZERO).bitmask().count_ones();
+            let ray = BoxRay::new(o, d);
+            let t_min = [0.0, -f32::INFINITY, 0.5][(rng.next_f32() * 3.0) as usize];
+            let t_max = [f32::INFINITY, 3.0, t_min][(rng.next_f32() * 3.0) as usize];
+            let (entry, mask) = BoxRay4::new(&ray).entries(&node, Vec4::splat(t_min), t_max);
+            for (lane, b) in boxes.iter().enumerate() {
+                let scalar = ray.entry(b, t_min, t_max);
+                assert_eq!(mask >> lane & 1 == 1, scalar.is_some(), "{b:?} {ray:?}");
+                if let Some(t) = scalar {
+                    // Equal values (±0 may differ: `max(−0, +0)` is order-dependent).
+                    assert_eq!(entry[lane], t);
+                    entered += 1;
+                } else {
+                    missed += 1;
+                }
+            }
+        }
+        assert!(
+            entered > 5_000 && missed > 5_000 && zero_lanes > 1_000,
+            "{entered} {missed} {zero_lanes}"
+        );
+    }
+
+    #[test]
+    fn missing_children_are_never_entered() {
+        let ranges = [(0.0, f32::INFINITY), (-f32::INFINITY, f32::INFINITY)];
+        let signs = [1.0f32, -1.0, 0.0, -0.0];
+        for x in signs {
+            for y in signs {
+                for z in signs {
+                    let d = Vec3A::new(x, y, z);
+                    if d == Vec3A::ZERO {
+                        continue;
+                    }
+                    for o in [Vec3A::ZERO, Vec3A::splat(-1e30), Vec3A::splat(3.0)] {
+                        let ray = BoxRay4::new(&BoxRay::new(o, d));
+                        for (t_min, t_max) in ranges {
+                            let (_, mask) = ray.entries(&Node4::EMPTY, Vec4::splat(t_min), t_max);
+                            assert_eq!(mask, 0, "{o} {d} [{t_min}, {t_max}]");
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// Random small triangles in a cube, and a BVH2 of them.
+    fn soup(n: usize, preset: BvhPreset) -> (Vec<Triangle>, Bvh2) {
+        let mut rng = crate::surfaces::SplitMix64::new(n as u64);
+        let mut p = || Vec3A::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 10.0;
+        let tris: Vec<Triangle> = (0..n)
+            .map(|_| {
+                let c = p();
+                let v = |q: Vec3A| c + (q - Vec3A::splat(5.0)) * 0.05;
+                Triangle {
+                    v0: v(p()),
+                    v1: v(p()),
+                    v2: v(p()),
+                }
+            })
+            .collect();
+        let bvh = build_triangles(&tris, preset);
+        (tris, bvh)
+    }
+
+    #[test]
+    fn collapse_keeps_every_leaf_once_with_its_box() {
+        for (n, preset) in [
+            (1, BvhPreset::Medium),
+            (3, BvhPreset::Fastest),
+            (2000, BvhPreset::Medium),
+            (2000, BvhPreset::Fastest),
+        ] {
+            let (_, bvh2) = soup(n, preset);
+            let bvh4 = Bvh4::collapse(&bvh2);
+            let mut leaves2: Vec<_> = bvh2
+                .nodes
+                .iter()
+                .filter(|n| n.is_leaf())
+                .map(|n| (n.first_index, n.prim_count, *n.aabb()))
+                .collect();
+            let mut leaves4 = Vec::new();
+            let mut inner_refs = vec![0; bvh4.nodes.len()];
+            for node in &bvh4.nodes {
+                let used = (0..4)
+                    .filter(|&l| node.bounds[0][0][l] != f32::INFINITY)
+                    .count();
+                // Full nodes except where the BVH2 ran out of inner children.
+                assert!(used >= 2 || bvh4.nodes.len() == 1, "{used} children");
+                for lane in 0..used {
+                    let b = ObvhsAabb::new(
+                        Vec3A::new(
+                            node.bounds[0][0][lane],
+                            node.bounds[1][0][lane],
+                            node.bounds[2][0][lane],
+                        ),
+                        Vec3A::new(
+                            node.bounds[0][1][lane],
+                            node.bounds[1][1][lane],
+                            node.bounds[2][1][lane],
+                        ),
+                    );
+                    if node.count[lane] == 0 {
+                        inner_refs[node.child[lane] as usize] += 1;
+                    } else {
+                        leaves4.push((node.child[lane], node.count[lane], b));
+                    }
+                }
+            }
+            // Every inner node but the root is referenced exactly once.
+            assert_eq!(inner_refs[0], 0);
+            assert!(inner_refs[1..].iter().all(|&r| r == 1));
+            let key = |l: &(u32, u32, ObvhsAabb)| (l.0, l.1);
+            leaves2.sort_by_key(key);
+            leaves4.sort_by_key(key);
+            assert_eq!(leaves2.len(), leaves4.len(), "{n} {preset:?}");
+            for (a, b) in leaves2.iter().zip(&leaves4) {
+                assert_eq!((a.0, a.1), (b.0, b.1));
+                assert!(a.2.min == b.2.min && a.2.max == b.2.max);
+            }
+        }
+    }
+
+    #[test]
+    fn traversal_opens_every_leaf_whose_box_the_ray_enters_once_nearest_first() {
+        // Oracle: the scalar slab test on each BVH2 leaf box. Every leaf it
+        // enters must be visited exactly once (ancestor boxes hold their
+        // leaves, so a conservative test never culls one); and with `t_max`
+        // shrunk to each leaf's entry, nothing farther is visited after.
+        let (_, bvh2) = soup(3000, BvhPreset::Medium);
+        let bvh4 = Bvh4::collapse(&bvh2);
+        let leaf_of_slot: Vec<_> = {
+            let mut v = vec![usize::MAX; bvh2.primitive_indices.len()];
+            for (i, n) in bvh2.nodes.iter().enumerate().filter(|(_, n)| n.is_leaf()) {
+                for s in n.first_index..n.first_index + n.prim_count {
+                    v[s as usize] = i;
+                }
+            }
+            v
+        };
+        let mut rng = crate::surfaces::SplitMix64::new(5);
+        for _ in 0..300 {
+            let o = Vec3A::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 30.0 - 10.0;
+            let ray = BoxRay::new(o, random_direction(&mut rng));
+            let mut seen = vec![0u32; bvh2.primitive_indices.len()];
+            let _ = bvh4.traverse(&ray, 0.0, &mut f32::INFINITY.clone(), |slot, _| {
+                seen[slot] += 1;
+                ControlFlow::Continue(())
+            });
+            for (slot, &leaf) in leaf_of_slot.iter().enumerate() {
+                let enters = ray
+                    .entry(bvh2.nodes[leaf].aabb(), 0.0, f32::INFINITY)
+                    .is_some();
+                assert!(seen[slot] <= 1);
+                assert!(!enters || seen[slot] == 1, "slot {slot} culled");
+            }
+            // Closest-leaf search: shrinking t_max to each leaf's entry
+            // must end on the nearest entered leaf.
+            let nearest = leaf_of_slot
+                .iter()
+                .filter_map(|&l| ray.entry(bvh2.nodes[l].aabb(), 0.0, f32::INFINITY))
+                .fold(f32::INFINITY, f32::min);
+            let mut t_max = f32::INFINITY;
+            let _ = bvh4.traverse(&ray, 0.0, &mut t_max, |slot, t_max| {
+                let t = ray.entry(bvh2.nodes[leaf_of_slot[slot]].aabb(), 0.0, *t_max);
+                if let Some(t) = t {
+                    *t_max = t;
+                }
+                ControlFlow::Continue(())
+            });
+            assert_eq!(t_max, nearest);
+        }
     }
 }

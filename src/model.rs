@@ -5,23 +5,25 @@ use std::ops::ControlFlow;
 use std::sync::{Arc, OnceLock};
 
 use glam::{Vec3, Vec3A, Vec4};
-use obvhs::{bvh2::Bvh2, triangle::Triangle};
+use obvhs::triangle::Triangle;
 
 use crate::bounds::{Aabb, BoundingSphere};
-use crate::bvh::{self, BoxRay, BvhPreset};
+use crate::bvh::{self, BoxRay, Bvh4, BvhPreset};
 use crate::mesh::Mesh;
 use crate::tangent::TangentMethod;
 use crate::triangle::{self, ShearedRay, TriangleHit};
 
 /// A mesh ready for queries: the mesh behind an `Arc` (never copied per
-/// instance), an obvhs BVH2 over its triangles, the triangle corners laid
-/// out in BVH leaf order for the traversal, and a padded bounding sphere.
+/// instance), a 4-wide BVH over its triangles (built by obvhs as a BVH2,
+/// then collapsed), the triangle corners laid out in BVH leaf order for the
+/// traversal, and a padded bounding sphere.
 pub struct Model {
     mesh: Arc<Mesh>,
-    bvh: Bvh2,
-    depth: usize,
+    bvh: Bvh4,
+    /// Mesh triangle of each leaf slot (the BVH2's `primitive_indices`).
+    primitive_indices: Vec<u32>,
     /// Triangle corners in leaf order: slot `i` is mesh triangle
-    /// `bvh.primitive_indices[i]`.
+    /// `primitive_indices[i]`.
     corners: Vec<[Vec3; 3]>,
     aabb: Aabb,
     sphere: BoundingSphere,
@@ -62,7 +64,7 @@ impl std::fmt::Debug for Model {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Model")
             .field("triangles", &self.mesh.triangles().len())
-            .field("bvh_nodes", &self.bvh.nodes.len())
+            .field("bvh4_nodes", &self.bvh.len())
             .field("sphere", &self.sphere)
             .finish()
     }
@@ -83,17 +85,20 @@ impl Model {
                 Triangle { v0, v1, v2 }
             })
             .collect();
-        let bvh = bvh::build_triangles(&tris, preset);
-        let corners = bvh
-            .primitive_indices
+        let bvh2 = bvh::build_triangles(&tris, preset);
+        // The BVH2's nodes are dropped after the collapse: only its leaf
+        // order (`primitive_indices`) is kept.
+        let bvh = Bvh4::collapse(&bvh2);
+        let primitive_indices = bvh2.primitive_indices;
+        let corners = primitive_indices
             .iter()
             .map(|&i| mesh.triangle_positions(i as usize))
             .collect();
         let aabb = Aabb::from_points(mesh.positions().iter().copied());
         let sphere = BoundingSphere::from_points(mesh.positions());
         Self {
-            depth: bvh::depth(&bvh),
             bvh,
+            primitive_indices,
             corners,
             aabb,
             sphere,
@@ -144,8 +149,8 @@ impl Model {
     /// itself not counted).
     pub fn bvh_bytes(&self) -> usize {
         use std::mem::size_of_val;
-        size_of_val(self.bvh.nodes.as_slice())
-            + size_of_val(self.bvh.primitive_indices.as_slice())
+        self.bvh.bytes()
+            + size_of_val(self.primitive_indices.as_slice())
             + size_of_val(self.corners.as_slice())
     }
 
@@ -160,22 +165,17 @@ impl Model {
         t_max: &mut f32,
         mut visit: impl FnMut(ModelHit, &mut f32) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
-        bvh::traverse(
-            &self.bvh,
-            self.depth,
-            box_ray,
-            t_min,
-            t_max,
-            |slot, t_max| match ray.hit(&self.corners[slot], t_min, *t_max) {
+        self.bvh.traverse(box_ray, t_min, t_max, |slot, t_max| {
+            match ray.hit(&self.corners[slot], t_min, *t_max) {
                 Some(hit) => visit(
                     ModelHit {
-                        triangle: self.bvh.primitive_indices[slot],
+                        triangle: self.primitive_indices[slot],
                         hit,
                     },
                     t_max,
                 ),
                 None => ControlFlow::Continue(()),
-            },
-        )
+            }
+        })
     }
 }
