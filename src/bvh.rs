@@ -24,7 +24,8 @@ use obvhs::{
 use crate::bounds::Aabb;
 
 /// Which obvhs build preset a BVH is built with (obvhs's
-/// `BvhBuildParams::*_build()`). Faster builds give slower traversal.
+/// `BvhBuildParams::*_build()`, with smaller leaves for our 4-wide traversal:
+/// see `build_triangles`). Faster builds give slower traversal.
 /// `Slow` and `VerySlow` split large triangles across leaves (a triangle may
 /// then be found from several leaves; queries account for it).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -99,14 +100,27 @@ pub(crate) fn tie_broken(b: ObvhsAabb, index: usize) -> ObvhsAabb {
     ObvhsAabb::new(b.min - Vec3A::splat(pad), b.max + Vec3A::splat(pad))
 }
 
+/// The leaf-collapse traversal cost models are built with (see
+/// [`build_triangles`]).
+const MODEL_COLLAPSE_COST: f32 = 2.0;
+
 /// The BVH of a triangle list with `preset`: obvhs's
 /// `build_bvh2_from_tris` pipeline (spatial pre-splits for the presets that
 /// ask for them, PLOC, reinsertion, collapse), built from the triangles'
 /// boxes grown by [`tie_broken`] so that regular strips of equal triangles
-/// do not build in quadratic time. `primitive_indices` name triangles (a
-/// split triangle appears in several leaves).
+/// do not build in quadratic time, and with smaller leaves than the preset's
+/// (`MODEL_COLLAPSE_COST`, for the 4-wide traversal). `primitive_indices`
+/// name triangles (a split triangle appears in several leaves).
 pub(crate) fn build_triangles(triangles: &[Triangle], preset: BvhPreset) -> Bvh2 {
-    let params = preset.params();
+    let mut params = preset.params();
+    // obvhs merges leaves while a triangle test costs less than this many
+    // node visits (its presets: 3, for its BVH2). The traversal here walks
+    // the 4-wide collapse, whose node visit does the work of about three
+    // BVH2 visits, so smaller leaves pay: 2 measured 8% fewer instructions
+    // per pick than 3 (callgrind, 10^3 and 10^5 triangles) at the same
+    // 61 bytes per triangle; 1.5 saved 3% more but took 65–67 B/tri, over
+    // the 64 B/tri budget.
+    params.collapse_traversal_cost = params.collapse_traversal_cost.min(MODEL_COLLAPSE_COST);
     let mut boxes: Vec<ObvhsAabb> = triangles.iter().map(Boundable::aabb).collect();
     let mut indices: Vec<u32> = (0..triangles.len() as u32).collect();
     if params.pre_split && !boxes.is_empty() {
@@ -484,27 +498,57 @@ impl Bvh4 {
         let mut current = 0usize;
         loop {
             let node = &nodes[current];
-            let (entry, mut mask) = ray.entries(node, t_min4, *t_max);
-            let entry = entry.to_array();
-            // Push the entered children so that `stack[base..len]` is in
-            // decreasing entry order: the nearest ends on top.
-            let base = len;
-            while mask != 0 {
-                let lane = mask.trailing_zeros() as usize;
-                mask &= mask - 1;
-                let t = entry[lane];
-                let mut j = len;
-                // SAFETY: `base ≤ j − 1 < len`: written by this loop.
-                while j > base && unsafe { stack[j - 1].assume_init() }.t < t {
-                    stack[j] = stack[j - 1];
-                    j -= 1;
+            let (entry, mask) = ray.entries(node, t_min4, *t_max);
+            if mask != 0 {
+                let entry = entry.to_array();
+                let pending = |lane: u32| Pending {
+                    child: node.child[lane as usize],
+                    count: node.count[lane as usize],
+                    t: entry[lane as usize],
+                };
+                let first = mask.trailing_zeros();
+                let rest = mask & (mask - 1);
+                // The nearest entered child is visited next without a trip
+                // through the stack; the others are pushed. Its entry is at
+                // most its exit, which is at most `t_max`: no range check.
+                let nearest = if rest == 0 {
+                    pending(first)
+                } else if rest & (rest - 1) == 0 {
+                    let (a, b) = (pending(first), pending(rest.trailing_zeros()));
+                    // Strict `<`: on equal entries the lower lane goes first.
+                    let (near, far) = if b.t < a.t { (b, a) } else { (a, b) };
+                    stack[len].write(far);
+                    len += 1;
+                    near
+                } else {
+                    // Three or four: insertion sort into the stack so that
+                    // `stack[base..len]` is in decreasing entry order, then
+                    // take the top (the nearest).
+                    let base = len;
+                    let mut m = mask;
+                    while m != 0 {
+                        let p = pending(m.trailing_zeros());
+                        m &= m - 1;
+                        let mut j = len;
+                        // SAFETY: `base ≤ j − 1 < len`: written by this loop.
+                        while j > base && unsafe { stack[j - 1].assume_init() }.t < p.t {
+                            stack[j] = stack[j - 1];
+                            j -= 1;
+                        }
+                        stack[j].write(p);
+                        len += 1;
+                    }
+                    len -= 1;
+                    // SAFETY: three or more were written above; `len` is the top.
+                    unsafe { stack[len].assume_init() }
+                };
+                if nearest.count == 0 {
+                    current = nearest.child as usize;
+                    continue;
                 }
-                stack[j].write(Pending {
-                    child: node.child[lane],
-                    count: node.count[lane],
-                    t,
-                });
-                len += 1;
+                for slot in nearest.child..nearest.child + nearest.count {
+                    leaf(slot as usize, t_max)?;
+                }
             }
             // Pop until an inner node still in range, running leaves on the way.
             loop {
