@@ -1,4 +1,6 @@
-//! Our traversal over obvhs's BVH2: obvhs builds the tree, we walk it.
+//! Our traversal over obvhs's BVH2: obvhs builds the tree, we walk it: the
+//! BVH2 itself at the top level ([`traverse`]), and for models its collapse
+//! into a 4-wide BVH ([`Bvh4`], four child boxes per `Vec4` slab test).
 //!
 //! We walk obvhs's `Bvh2` nodes ourselves (they are plain data) instead of
 //! calling its `ray_traverse`, for three measured reasons (FACTS.md):
