@@ -310,12 +310,15 @@ struct Node4 {
 }
 
 impl Node4 {
+    /// A node with four missing children (the collapse fills lanes in).
     const EMPTY: Self = Self {
         bounds: [[Vec4::INFINITY, Vec4::NEG_INFINITY]; 3],
         child: [0; 4],
         count: [0; 4],
     };
 
+    /// Stores child `lane`: its box (copied exactly, no rounding) and what
+    /// it is.
     fn set_lane(&mut self, lane: usize, b: &ObvhsAabb, child: u32, count: u32) {
         for axis in 0..3 {
             self.bounds[axis][0][lane] = b.min[axis];
@@ -328,7 +331,9 @@ impl Node4 {
 
 /// A [`BoxRay`] splatted for four boxes at once.
 struct BoxRay4 {
+    /// Per axis, the origin's component in every lane.
     origin: [Vec4; 3],
+    /// Per axis, the IEEE reciprocal of the direction's component.
     inv_dir: [Vec4; 3],
     /// Per axis, whether the direction is negative: `bounds[axis][negative]`
     /// is then the near plane (a `bool` index, so no bounds check).
@@ -336,6 +341,8 @@ struct BoxRay4 {
 }
 
 impl BoxRay4 {
+    /// Splats each component of `ray` across four lanes (exact copies: the
+    /// lane test rounds exactly like the scalar one).
     fn new(ray: &BoxRay) -> Self {
         let n = ray.negative;
         Self {
@@ -389,8 +396,12 @@ impl BoxRay4 {
 /// A child waiting on the traversal stack with its entry distance.
 #[derive(Clone, Copy)]
 struct Pending {
+    /// As [`Node4::child`].
     child: u32,
+    /// As [`Node4::count`].
     count: u32,
+    /// Its entry distance when pushed (it is skipped if the best hit has
+    /// since come nearer).
     t: f32,
 }
 
@@ -486,7 +497,8 @@ impl Bvh4 {
         let ray = BoxRay4::new(ray);
         let t_min4 = Vec4::splat(t_min);
         // Left uninitialised like `traverse`'s stack (zeroing it cost more
-        // than a node test per traversal).
+        // than a node test per traversal). Bound: `stack_bound ≤ INLINE`
+        // for trees up to 31 levels of 4-wide nodes, else on the heap.
         const INLINE: usize = 96;
         let mut inline = [const { MaybeUninit::<Pending>::uninit() }; INLINE];
         let mut heap = Vec::new();
