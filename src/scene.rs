@@ -119,6 +119,17 @@ pub(crate) struct TopLevel {
 
 const NO_GROUP: u32 = u32::MAX;
 
+/// The top level's build: obvhs's medium preset with one group per leaf.
+/// Every instance a ray's leaf holds costs an f64 sphere test and a local
+/// ray, so small leaves pay; measured by callgrind against `very_fast`
+/// (up to 8 per leaf): 1e5 instances 8,794 → 6,202 instructions per pick,
+/// 100 instances 5,203 → 4,602; build of 1e5 instances 62 → 86 ms
+/// (`very_slow` reached 5,832 but took 590 ms, too slow for edits).
+const TOP_LEVEL_BUILD: BvhBuildParams = BvhBuildParams {
+    max_prims_per_leaf: 1,
+    ..BvhBuildParams::medium_build()
+};
+
 impl std::fmt::Debug for TopLevel {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("TopLevel")
@@ -166,11 +177,7 @@ impl TopLevel {
         let bvh = if boxes.is_empty() {
             Bvh2::default()
         } else {
-            build_bvh2(
-                &boxes,
-                BvhBuildParams::very_fast_build(),
-                &mut Duration::default(),
-            )
+            build_bvh2(&boxes, TOP_LEVEL_BUILD, &mut Duration::default())
         };
         let mut parents = Vec::new();
         Bvh2::compute_parents(&bvh.nodes, &mut parents);
