@@ -6,10 +6,11 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use raypick::workload::{camera_rays, grid_scene};
 use raypick::{Kernel, RayCastSettings};
 
-const LADDER: [(usize, usize); 7] = [
+const LADDER: [(usize, usize); 8] = [
     (1, 1_000),
     (1, 100_000),
     (1, 1_000_000),
+    (100, 1_000),
     (100, 10_000),
     (10_000, 1_000),
     (10_000, 10_000),

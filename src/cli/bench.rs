@@ -40,10 +40,13 @@ struct Row {
     picks: usize,
 }
 
-const FULL: [(usize, usize); 6] = [
+/// The ladder plus (100, 1e3), so that 1e2 and 1e5 instances of the
+/// same model can be compared.
+const FULL: [(usize, usize); 7] = [
     (1, 1_000),
     (1, 100_000),
     (1, 1_000_000),
+    (100, 1_000),
     (100, 10_000),
     (10_000, 10_000),
     (100_000, 1_000),
