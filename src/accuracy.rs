@@ -26,6 +26,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use glam::{Affine3A, DAffine3, DVec3, Quat, Vec3};
+
+use crate::rng::SplitMix64;
 use thiserror::Error;
 
 use crate::camera::{Camera, CameraError, Projection};
@@ -226,35 +228,6 @@ pub fn unit_icosphere(subdivisions: u32) -> Mesh {
     Mesh::new(positions, triangles).expect("the icosphere is a valid mesh by construction")
 }
 
-/// splitmix64: small, seeded, reproducible.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    fn f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n.max(1) as u64) as usize
-    }
-    fn unit(&mut self) -> DVec3 {
-        loop {
-            let v = DVec3::new(self.f64(), self.f64(), self.f64()) * 2.0 - 1.0;
-            let l2 = v.length_squared();
-            if l2 > 1e-3 && l2 <= 1.0 {
-                return v / l2.sqrt();
-            }
-        }
-    }
-}
-
 /// Every f32 vector whose components are within `k` ulps of `v`'s (by
 /// bit pattern, so across zero the neighbours may be far or not finite:
 /// callers filter what they score).
@@ -339,7 +312,7 @@ impl FarObject {
         if subdivisions > MAX_SUBDIVISIONS {
             return Err(AccuracyError::TooManySubdivisions(subdivisions));
         }
-        let mut rng = SplitMix(seed);
+        let mut rng = SplitMix64::new(seed);
         let centre = (rng.unit() * far).as_vec3();
         let rotation = Quat::from_scaled_axis((rng.unit() * rng.f64() * 3.0).as_vec3());
         let transform =
@@ -475,7 +448,7 @@ impl FarObject {
     /// (uniform over the disc of radius 0.9·s through the centre, facing the
     /// eye: inside the mesh's outline, so the reference hits them all).
     pub fn disc_rays(&self, n: usize, seed: u64) -> Vec<Ray> {
-        let mut rng = SplitMix(seed);
+        let mut rng = SplitMix64::new(seed);
         let eye = self.camera.world_from_view().translation;
         let centre = self.world_from_local.translation;
         let (a, b) = (centre - eye).normalize().any_orthonormal_pair();
@@ -529,7 +502,7 @@ impl FarObject {
         &self,
         n: usize,
         seed: u64,
-        mut aim: impl FnMut(&mut SplitMix, [DVec3; 3]) -> (DVec3, Miss),
+        mut aim: impl FnMut(&mut SplitMix64, [DVec3; 3]) -> (DVec3, Miss),
     ) -> Vec<Ray> {
         let eye = self.camera.world_from_view().translation;
         let facing: Vec<[DVec3; 3]> = self
@@ -545,7 +518,7 @@ impl FarObject {
         if facing.is_empty() {
             return Vec::new();
         }
-        let mut rng = SplitMix(seed);
+        let mut rng = SplitMix64::new(seed);
         (0..n)
             .map(|_| {
                 let corners = facing[rng.below(facing.len())];

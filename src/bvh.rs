@@ -687,7 +687,7 @@ mod tests {
     /// A box from a seeded stream: mostly ordinary, some flat on an axis
     /// (zero-thickness slabs, where `0·∞` lanes occur), corners on a coarse
     /// grid so that ray origins land exactly on planes.
-    fn random_box(rng: &mut crate::surfaces::SplitMix64) -> ObvhsAabb {
+    fn random_box(rng: &mut crate::rng::SplitMix64) -> ObvhsAabb {
         let mut coord = || (rng.next_f32() * 8.0).floor() - 4.0;
         let a = Vec3A::new(coord(), coord(), coord());
         let b = Vec3A::new(coord(), coord(), coord());
@@ -695,7 +695,7 @@ mod tests {
     }
 
     /// A direction with some components exactly `±0`.
-    fn random_direction(rng: &mut crate::surfaces::SplitMix64) -> Vec3A {
+    fn random_direction(rng: &mut crate::rng::SplitMix64) -> Vec3A {
         let mut c = || match (rng.next_f32() * 5.0) as u32 {
             0 => 0.0,
             1 => -0.0,
@@ -715,7 +715,7 @@ mod tests {
         // ranges; the lane test must give the same verdict and the same
         // entry for every lane, including 0·∞ lanes (origins on the
         // grid of box planes with zero direction components).
-        let mut rng = crate::surfaces::SplitMix64::new(11);
+        let mut rng = crate::rng::SplitMix64::new(11);
         let (mut entered, mut missed, mut zero_lanes) = (0, 0, 0);
         for _ in 0..20_000 {
             let boxes = [0; 4].map(|_| random_box(&mut rng));
@@ -781,7 +781,7 @@ mod tests {
 
     /// Random small triangles in a cube, and a BVH2 of them.
     fn soup(n: usize, preset: BvhPreset) -> (Vec<Triangle>, Bvh2) {
-        let mut rng = crate::surfaces::SplitMix64::new(n as u64);
+        let mut rng = crate::rng::SplitMix64::new(n as u64);
         let mut p = || Vec3A::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 10.0;
         let tris: Vec<Triangle> = (0..n)
             .map(|_| {
@@ -873,7 +873,7 @@ mod tests {
             }
             v
         };
-        let mut rng = crate::surfaces::SplitMix64::new(5);
+        let mut rng = crate::rng::SplitMix64::new(5);
         for _ in 0..300 {
             let o = Vec3A::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 30.0 - 10.0;
             let ray = BoxRay::new(o, random_direction(&mut rng));

@@ -66,6 +66,8 @@ use std::fmt;
 
 use glam::{DAffine3, DVec3, Vec3};
 
+use crate::rng::SplitMix64;
+
 use crate::camera::{Camera, Projection};
 use crate::embree::{EmbreeHit, EmbreeScene};
 use crate::hit::Hit;
@@ -492,7 +494,7 @@ pub fn crosscheck_with(
     seed: u64,
 ) -> CrosscheckReport {
     let targets = Targets::new(scene);
-    let mut rng = SplitMix64(seed);
+    let mut rng = SplitMix64::new(seed);
     let kernels = [Kernel::Watertight, Kernel::MollerTrumbore];
     let mut rows: Vec<ClassReport> = kernels
         .iter()
@@ -801,44 +803,6 @@ fn daffine(inst: &Instance) -> DAffine3 {
     DAffine3 {
         matrix3: inst.world_from_local.matrix3.as_dmat3(),
         translation: inst.world_from_local.translation.as_dvec3(),
-    }
-}
-
-/// splitmix64 (Steele, Lea, Flood 2014): small, seeded, reproducible.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    fn f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-    /// Uniform in the cube `c ± h`.
-    fn in_box(&mut self, c: DVec3, h: DVec3) -> DVec3 {
-        c + h * DVec3::new(
-            2.0 * self.f64() - 1.0,
-            2.0 * self.f64() - 1.0,
-            2.0 * self.f64() - 1.0,
-        )
-    }
-    /// Uniform on the unit sphere (rejection from the cube).
-    fn unit(&mut self) -> DVec3 {
-        loop {
-            let v = self.in_box(DVec3::ZERO, DVec3::ONE);
-            let l2 = v.length_squared();
-            if l2 > 1e-6 && l2 <= 1.0 {
-                return v / l2.sqrt();
-            }
-        }
     }
 }
 

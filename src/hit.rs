@@ -35,6 +35,13 @@ impl TangentFrame {
     /// handedness times `sign(det linear)`. Unit and never NaN for any input; a
     /// singular `linear` gives the fallbacks of [`orthonormal_frame`].
     pub fn transformed(&self, linear: Mat3) -> TangentFrame {
+        Self::moved(linear, self.normal, self.tangent, self.handedness)
+    }
+
+    /// The frame of a (not necessarily orthonormal) normal, tangent and
+    /// handedness sign, moved by `linear` as [`Self::transformed`] describes:
+    /// how a hit's model-space frame reaches world space.
+    pub(crate) fn moved(linear: Mat3, normal: Vec3, tangent: Vec3, handedness: f32) -> Self {
         let det_sign = if linear.determinant() < 0.0 {
             -1.0
         } else {
@@ -43,12 +50,9 @@ impl TangentFrame {
         // Cofactor matrix: columns c1 × c2, c2 × c0, c0 × c1 = det · M⁻ᵀ.
         let (c0, c1, c2) = (linear.x_axis, linear.y_axis, linear.z_axis);
         let cofactor = Mat3::from_cols(c1.cross(c2), c2.cross(c0), c0.cross(c1));
-        let handedness = self.handedness * det_sign;
-        let (normal, tangent, bitangent) = orthonormal_frame(
-            cofactor * self.normal * det_sign,
-            linear * self.tangent,
-            handedness,
-        );
+        let handedness = handedness * det_sign;
+        let (normal, tangent, bitangent) =
+            orthonormal_frame(cofactor * normal * det_sign, linear * tangent, handedness);
         TangentFrame {
             normal,
             tangent,
@@ -180,16 +184,7 @@ impl Scene {
                 local_n,
                 w.map(|x| x as f32),
             );
-            let handedness = det_sign * if t4.w < 0.0 { -1.0 } else { 1.0 };
-            let n = normal_matrix * local_n;
-            let t = m * t4.truncate();
-            let (normal, tangent, bitangent) = orthonormal_frame(n, t, handedness);
-            TangentFrame {
-                normal,
-                tangent,
-                bitangent,
-                handedness,
-            }
+            TangentFrame::moved(Mat3::from(m), local_n, t4.truncate(), t4.w)
         });
         let world_point = inst.world_from_local.transform_point3(local_point);
         Hit {

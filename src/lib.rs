@@ -46,6 +46,7 @@ mod mesh;
 mod model;
 pub mod normal_map;
 mod query;
+mod rng;
 mod scene;
 pub mod surfaces;
 mod tangent;

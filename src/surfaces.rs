@@ -16,6 +16,8 @@ use std::f64::consts::{PI, TAU};
 
 use glam::{DVec2, DVec3, Vec2, Vec3};
 
+use crate::rng::SplitMix64;
+
 /// A parametric surface; [`Surface::eval`] gives its exact geometry.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Surface {
@@ -420,30 +422,6 @@ pub fn collapsed_uv_strip(n: usize) -> SurfaceMesh {
     mesh
 }
 
-/// The splitmix64 generator (Steele, Lea, Flood 2014): tiny, deterministic,
-/// good enough for jitter and sample points.
-#[derive(Debug, Clone)]
-pub(crate) struct SplitMix64(u64);
-
-impl SplitMix64 {
-    pub(crate) fn new(seed: u64) -> Self {
-        Self(seed)
-    }
-
-    pub(crate) fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `[0, 1)` with 24 random bits.
-    pub(crate) fn next_f32(&mut self) -> f32 {
-        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -555,17 +533,6 @@ mod tests {
             let [a, b, c] = tri.map(|i| mesh.uvs[i as usize]);
             let det = (b - a).perp_dot(c - a) * (32.0 * 16.0);
             assert!(det > 0.09, "{det}");
-        }
-    }
-
-    #[test]
-    fn splitmix_is_deterministic_and_in_range() {
-        let mut a = SplitMix64::new(1);
-        let mut b = SplitMix64::new(1);
-        for _ in 0..1000 {
-            let x = a.next_f32();
-            assert_eq!(x, b.next_f32());
-            assert!((0.0..1.0).contains(&x));
         }
     }
 

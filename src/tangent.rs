@@ -129,6 +129,17 @@ pub enum TangentMethod {
     MikkTSpace,
 }
 
+impl TangentMethod {
+    /// Every method, in the order the tables list them.
+    pub const ALL: [TangentMethod; 5] = [
+        Self::CrossAxis,
+        Self::Lengyel,
+        Self::EdgeSum,
+        Self::EdgeLeastSquares,
+        Self::MikkTSpace,
+    ];
+}
+
 /// Per-vertex tangents in glTF convention: `(t.xyz unit, w = ±1)`, bitangent
 /// `= w · cross(n, t)` along `+∂P/∂v` for the UVs as given (module docs).
 ///

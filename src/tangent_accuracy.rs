@@ -6,7 +6,8 @@ use std::time::{Duration, Instant};
 
 use glam::{Vec2, Vec3, Vec4};
 
-use crate::surfaces::{SplitMix64, SurfaceMesh};
+use crate::rng::SplitMix64;
+use crate::surfaces::SurfaceMesh;
 use crate::tangent::{generate_tangents, interpolated_tangent, orthonormal_frame, TangentMethod};
 
 /// Angle error statistics of tangents against the exact `∂P/∂u` over one set

@@ -10,6 +10,7 @@ use crate::camera::{Camera, Projection};
 use crate::default_scene::teapot_mesh;
 use crate::model::Model;
 use crate::query::Ray;
+use crate::rng::SplitMix64;
 use crate::scene::Scene;
 
 /// The teapot subdivision whose triangle count (`64 n² − 8 n`) is nearest to
@@ -45,11 +46,11 @@ pub fn grid_scene(instances: usize, triangles: usize, seed: u64) -> Workload {
     let model_build = start.elapsed();
     let model = scene.add_model(model);
     let side = (instances as f64).sqrt().ceil().max(1.0) as usize;
-    let mut state = seed;
+    let mut rng = SplitMix64::new(seed);
     for i in 0..instances {
         let (x, z) = ((i % side) as f32, (i / side) as f32);
-        let angle = unit(&mut state) * std::f32::consts::TAU;
-        let axis = Vec3::new(unit(&mut state) - 0.5, 1.0, unit(&mut state) - 0.5).normalize();
+        let angle = rng.next_f32() * std::f32::consts::TAU;
+        let axis = Vec3::new(rng.next_f32() - 0.5, 1.0, rng.next_f32() - 0.5).normalize();
         let world_from_local = Affine3A::from_rotation_translation(
             Quat::from_axis_angle(axis, angle),
             Vec3::new(x * 4.0, 0.0, z * 4.0),
@@ -77,15 +78,15 @@ pub fn grid_scene(instances: usize, triangles: usize, seed: u64) -> Workload {
 /// point of a random triangle of a random live instance: the picks an editor
 /// makes on objects (every ray is meant to hit; occluders may win first).
 pub fn camera_rays(scene: &Scene, camera: &Camera, n: usize, seed: u64) -> Vec<Ray> {
-    let mut state = seed ^ 0x5eed;
+    let mut rng = SplitMix64::new(seed ^ 0x5eed);
     let instances: Vec<_> = scene.instances().collect();
     let eye = camera.eye();
     (0..n)
         .filter_map(|_| {
-            let (_, inst) = instances.get(index(&mut state, instances.len()))?;
+            let (_, inst) = instances.get(index(&mut rng, instances.len()))?;
             let mesh = scene.model(inst.model)?.mesh();
-            let [a, b, c] = mesh.triangle_positions(index(&mut state, mesh.triangles().len()));
-            let (mut u, mut v) = (unit(&mut state), unit(&mut state));
+            let [a, b, c] = mesh.triangle_positions(index(&mut rng, mesh.triangles().len()));
+            let (mut u, mut v) = (rng.next_f32(), rng.next_f32());
             if u + v > 1.0 {
                 (u, v) = (1.0 - u, 1.0 - v);
             }
@@ -97,15 +98,8 @@ pub fn camera_rays(scene: &Scene, camera: &Camera, n: usize, seed: u64) -> Vec<R
         .collect()
 }
 
-fn index(state: &mut u64, len: usize) -> usize {
-    ((unit(state) * len as f32) as usize).min(len.saturating_sub(1))
-}
-
-/// splitmix64 → uniform in `[0, 1)`.
-fn unit(state: &mut u64) -> f32 {
-    *state = state.wrapping_add(0x9E3779B97F4A7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-    ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
+/// `0..len` from a uniform float (so the streams match the workloads
+/// measured in the README).
+fn index(rng: &mut SplitMix64, len: usize) -> usize {
+    ((rng.next_f32() * len as f32) as usize).min(len.saturating_sub(1))
 }

@@ -7,6 +7,7 @@ mod common;
 
 use common::Rng;
 use glam::{DMat3, Vec2, Vec3};
+use raypick::normal_map::{HeightMap, NormalMapConvention};
 use raypick::surfaces::torus;
 use raypick::{Mesh, Model, Ray, RayCastSettings, Scene, TangentMethod};
 
@@ -90,7 +91,7 @@ fn generated_frames_follow_the_analytic_tangent_under_any_transform() {
 }
 
 #[test]
-fn a_mesh_without_uvs_has_no_frame_and_generation_is_refused() {
+fn a_mesh_without_uvs_has_no_frame_no_perturbed_normal_and_generation_is_refused() {
     let mesh = Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
     assert!(matches!(
         mesh.clone().with_generated_tangents(TangentMethod::Lengyel),
@@ -106,4 +107,8 @@ fn a_mesh_without_uvs_has_no_frame_and_generation_is_refused() {
         )
         .unwrap();
     assert!(hit.frame.is_none() && hit.uv.is_none());
+    let map = HeightMap::new(1, 1, vec![0.0])
+        .unwrap()
+        .to_normal_map(1.0, NormalMapConvention::GreenUp);
+    assert_eq!(hit.perturbed_normal(&map), None);
 }

@@ -120,24 +120,6 @@ fn perturbed_normal_at_a_hit_is_the_height_fields_normal() {
     eprintln!("worst angle to the analytic normal: {worst:.4}°");
 }
 
-#[test]
-fn a_hit_without_uvs_has_no_perturbed_normal() {
-    let mesh = Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
-    let mut scene = Scene::new();
-    let m = scene.add_model(Model::new(mesh));
-    scene.add_instance(m, glam::Affine3A::IDENTITY).unwrap();
-    let hit = scene
-        .cast_ray(
-            &Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z),
-            &RayCastSettings::default(),
-        )
-        .unwrap();
-    let map = HeightMap::new(1, 1, vec![0.0])
-        .unwrap()
-        .to_normal_map(1.0, NormalMapConvention::GreenUp);
-    assert_eq!(hit.perturbed_normal(&map), None);
-}
-
 #[cfg(feature = "cli")]
 mod cli {
     use std::process::Command;

@@ -19,14 +19,6 @@ use common::load_model;
 use glam::{Vec3, Vec4};
 use raypick::{Mesh, TangentMethod};
 
-const METHODS: [TangentMethod; 5] = [
-    TangentMethod::CrossAxis,
-    TangentMethod::Lengyel,
-    TangentMethod::EdgeSum,
-    TangentMethod::EdgeLeastSquares,
-    TangentMethod::MikkTSpace,
-];
-
 /// The meshes of every model of the file, as loaded.
 fn meshes(relative: &str) -> Option<Vec<Mesh>> {
     let loaded = load_model(relative)?;
@@ -104,23 +96,26 @@ fn normals_of(mesh: &Mesh) -> Vec<Vec3> {
 }
 
 /// Every method against `reference(mesh)` on all meshes of `file`; prints a
-/// row per method and returns the agreements in [`METHODS`] order.
+/// row per method and returns the agreements in [`TangentMethod::ALL`] order.
 fn compare(file: &str, reference: impl Fn(&Mesh) -> Option<Vec<Vec4>>) -> Option<Vec<Agreement>> {
     let meshes = meshes(file)?;
-    let mut out: Vec<Agreement> = METHODS.iter().map(|_| Agreement::default()).collect();
+    let mut out: Vec<Agreement> = TangentMethod::ALL
+        .iter()
+        .map(|_| Agreement::default())
+        .collect();
     for mesh in &meshes {
         let Some(reference) = reference(mesh) else {
             continue;
         };
         let normals = normals_of(mesh);
-        for (method, agreement) in METHODS.iter().zip(&mut out) {
+        for (method, agreement) in TangentMethod::ALL.iter().zip(&mut out) {
             let generated = mesh
                 .generate_tangents(*method)
                 .unwrap_or_else(|| panic!("{file}: a mesh with tangents has UVs"));
             agreement.add(&normals, &reference, &generated);
         }
     }
-    for (method, a) in METHODS.iter().zip(&out) {
+    for (method, a) in TangentMethod::ALL.iter().zip(&out) {
         println!(
             "| {file} | {method:?} | {} | {:.3} | {:.3} | {:.3} | {:.2} % | {:.2} % | {} |",
             a.vertices,

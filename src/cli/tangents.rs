@@ -21,15 +21,6 @@ use serde::Serialize;
 use super::chart::{log_log, Labels, Series};
 use super::AccuracyArgs;
 
-/// Every method, in table order.
-const METHODS: [TangentMethod; 5] = [
-    TangentMethod::CrossAxis,
-    TangentMethod::Lengyel,
-    TangentMethod::EdgeSum,
-    TangentMethod::EdgeLeastSquares,
-    TangentMethod::MikkTSpace,
-];
-
 /// Random interior points per triangle on the analytic surfaces.
 const POINTS_PER_TRIANGLE: usize = 4;
 /// Seed of the jitter and of the sample points.
@@ -270,7 +261,7 @@ pub fn run(args: &AccuracyArgs, out: &mut impl Write) -> Result<(), String> {
     for case in Case::ALL {
         for &k in case.ladder(args.quick) {
             let rung = case.rung(k);
-            for method in METHODS {
+            for method in TangentMethod::ALL {
                 let a = measure(&rung, method);
                 let row = Row {
                     surface: case.name(),
@@ -364,7 +355,7 @@ fn summary(rows: &[Row]) -> String {
         "\nMean interior-point error, coarse / fine, per halving of the edge:\n\n| surface | method | ratios |\n|---|---|---|\n",
     );
     for case in Case::ALL {
-        for method in METHODS {
+        for method in TangentMethod::ALL {
             let rungs = ladder(rows, case.name(), &format!("{method:?}"));
             let ratios: Vec<String> = rungs
                 .windows(2)
@@ -422,7 +413,7 @@ fn chart(rows: &[Row], path: &std::path::Path) -> Result<(), String> {
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let panels = root.split_evenly((2, cases.len().div_ceil(2)));
     for (case, area) in cases.iter().zip(&panels) {
-        let series: Vec<Series> = METHODS
+        let series: Vec<Series> = TangentMethod::ALL
             .iter()
             .map(|m| Series {
                 name: format!("{m:?}"),

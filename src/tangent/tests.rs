@@ -10,14 +10,6 @@ use crate::surfaces::{
 use crate::tangent_accuracy::{tangent_accuracy, TangentAccuracy};
 use proptest::prelude::*;
 
-const ALL: [TangentMethod; 5] = [
-    TangentMethod::CrossAxis,
-    TangentMethod::Lengyel,
-    TangentMethod::EdgeSum,
-    TangentMethod::EdgeLeastSquares,
-    TangentMethod::MikkTSpace,
-];
-
 const RESOLUTIONS: [(usize, usize); 4] = [(16, 8), (32, 16), (64, 32), (128, 64)];
 
 fn generate(method: TangentMethod, mesh: &SurfaceMesh) -> Vec<Vec4> {
@@ -216,7 +208,7 @@ fn mikktspace_agrees_with_lengyel_on_a_smooth_torus() {
 #[test]
 fn collapsed_uv_strip_is_finite_unit_and_perpendicular_for_every_method() {
     let mesh = collapsed_uv_strip(30);
-    for method in ALL {
+    for method in TangentMethod::ALL {
         let tangents = generate(method, &mesh);
         assert_invariants(method, &mesh, &tangents);
         if matches!(method, TangentMethod::CrossAxis | TangentMethod::EdgeSum) {
@@ -357,7 +349,7 @@ fn pole_slivers_and_duplicated_seams_give_no_nan() {
             mesh.positions[0] != mesh.positions[1],
             "pole vertices must differ"
         );
-        for method in ALL {
+        for method in TangentMethod::ALL {
             let tangents = generate(method, &mesh);
             assert_invariants(method, &mesh, &tangents);
             if method == TangentMethod::CrossAxis {
@@ -478,7 +470,7 @@ fn unreferenced_vertex_gets_an_orthonormal_fallback() {
     positions.push(Vec3::splat(5.0));
     normals.push(Vec3::new(0.0, -1.0, 0.0));
     uvs.push(Vec2::splat(f32::NAN));
-    for method in ALL {
+    for method in TangentMethod::ALL {
         let out = generate_tangents(method, &positions, &normals, &uvs, &triangles);
         check_invariants(&out, &normals).unwrap_or_else(|e| panic!("{method:?}: {e}"));
     }
@@ -519,7 +511,7 @@ fn non_finite_and_zero_normals_use_the_face_normal() {
     for n in &sanitized {
         assert!((*n - Vec3::Z).length() < 1e-6, "{n}");
     }
-    for method in ALL {
+    for method in TangentMethod::ALL {
         let out = generate_tangents(method, &positions, &normals, &uvs, &triangles);
         check_invariants(&out, &sanitized).unwrap_or_else(|e| panic!("{method:?}: {e}"));
         if !matches!(method, TangentMethod::CrossAxis | TangentMethod::EdgeSum) {
@@ -652,7 +644,7 @@ fn accuracy_table() {
     for (name, make) in meshes {
         for &(nu, nv) in &RESOLUTIONS {
             let mesh = make(nu, nv);
-            for method in ALL {
+            for method in TangentMethod::ALL {
                 let a: TangentAccuracy = tangent_accuracy(&mesh, method, 4, 17);
                 let (iv, bv, ip) = (a.interior_vertices, a.boundary_vertices, a.interior_points);
                 eprintln!(
@@ -731,7 +723,7 @@ proptest! {
     fn every_method_gives_unit_finite_perpendicular_tangents(mesh in random_mesh()) {
         let (positions, normals, uvs, triangles) = mesh;
         let sanitized = vertex_normals(&positions, &normals, &triangles);
-        for method in ALL {
+        for method in TangentMethod::ALL {
             let out = generate_tangents(method, &positions, &normals, &uvs, &triangles);
             if let Err(e) = check_invariants(&out, &sanitized) {
                 return Err(TestCaseError::fail(format!("{method:?}: {e}")));
