@@ -26,8 +26,8 @@ use obvhs::{
 use crate::bounds::Aabb;
 
 /// Which obvhs build preset a BVH is built with (obvhs's
-/// `BvhBuildParams::*_build()`, with smaller leaves for our 4-wide traversal:
-/// see `build_triangles`). Faster builds give slower traversal.
+/// `BvhBuildParams::*_build()`, see `build_triangles`). Faster builds give
+/// slower traversal.
 /// `Slow` and `VerySlow` split large triangles across leaves (a triangle may
 /// then be found from several leaves; queries account for it).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -102,27 +102,17 @@ pub(crate) fn tie_broken(b: ObvhsAabb, index: usize) -> ObvhsAabb {
     ObvhsAabb::new(b.min - Vec3A::splat(pad), b.max + Vec3A::splat(pad))
 }
 
-/// The leaf-collapse traversal cost models are built with (see
-/// [`build_triangles`]).
-const MODEL_COLLAPSE_COST: f32 = 2.0;
-
 /// The BVH of a triangle list with `preset`: obvhs's
 /// `build_bvh2_from_tris` pipeline (spatial pre-splits for the presets that
 /// ask for them, PLOC, reinsertion, collapse), built from the triangles'
 /// boxes grown by [`tie_broken`] so that regular strips of equal triangles
-/// do not build in quadratic time, and with smaller leaves than the preset's
-/// (`MODEL_COLLAPSE_COST`, for the 4-wide traversal). `primitive_indices`
-/// name triangles (a split triangle appears in several leaves).
+/// do not build in quadratic time. The preset's leaf size stands (obvhs
+/// merges leaves while a triangle test costs less than 3 node visits): with
+/// the 4-wide packet kernels, smaller leaves (a cost of 2 or 1.5) measured
+/// no faster per pick and take more nodes. `primitive_indices` name
+/// triangles (a split triangle appears in several leaves).
 pub(crate) fn build_triangles(triangles: &[Triangle], preset: BvhPreset) -> Bvh2 {
-    let mut params = preset.params();
-    // obvhs merges leaves while a triangle test costs less than this many
-    // node visits (its presets: 3, for its BVH2). The traversal here walks
-    // the 4-wide collapse, whose node visit does the work of about three
-    // BVH2 visits, so smaller leaves pay: 2 measured 8% fewer instructions
-    // per pick than 3 (callgrind, 10^3 and 10^5 triangles) at the same
-    // 61 bytes per triangle; 1.5 saved 3% more but took 65–67 B/tri, over
-    // the 64 B/tri budget.
-    params.collapse_traversal_cost = params.collapse_traversal_cost.min(MODEL_COLLAPSE_COST);
+    let params = preset.params();
     let mut boxes: Vec<ObvhsAabb> = triangles.iter().map(Boundable::aabb).collect();
     let mut indices: Vec<u32> = (0..triangles.len() as u32).collect();
     if params.pre_split && !boxes.is_empty() {
@@ -298,6 +288,7 @@ pub(crate) struct Bvh4 {
 /// arrays so that one `Vec4` operation handles all four, and what each child
 /// is. 128 bytes.
 #[derive(Clone, Copy, Debug)]
+#[repr(align(64))]
 struct Node4 {
     /// `bounds[axis][0]` holds the four children's minima along `axis`,
     /// `bounds[axis][1]` their maxima. A missing child has the empty box
@@ -393,6 +384,33 @@ impl BoxRay4 {
     }
 }
 
+/// Asks the cache for the lines holding `items` (at most `MAX_LINES` of
+/// them) without waiting: the traversal names every child it will visit
+/// before it visits the first, so their loads overlap instead of queueing.
+/// A hint: no effect on results, and a no-op off x86-64.
+#[inline(always)]
+pub(crate) fn prefetch<T>(items: &[T]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        const LINE: usize = 64;
+        const MAX_LINES: usize = 4;
+        let start = items.as_ptr() as usize;
+        let end = start + std::mem::size_of_val(items);
+        let mut line = start & !(LINE - 1);
+        for _ in 0..MAX_LINES {
+            if line >= end {
+                break;
+            }
+            // SAFETY: prefetching never faults, whatever the address.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(line as *const i8) };
+            line += LINE;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = items;
+}
+
 /// A child waiting on the traversal stack with its entry distance.
 #[derive(Clone, Copy)]
 struct Pending {
@@ -478,17 +496,21 @@ impl Bvh4 {
         std::mem::size_of_val(self.nodes.as_slice())
     }
 
-    /// Nearest-first stack traversal, the contract of [`traverse`]: `leaf`
-    /// is called with each slot of a leaf the ray enters and may shrink
-    /// `t_max` or break; children whose entry exceeds the current `t_max`
-    /// are skipped, equal entries are kept.
+    /// Nearest-first stack traversal, the contract of [`traverse`] with
+    /// `leaf` called once per leaf the ray enters, with its slot range
+    /// `(first, count)`: it may shrink `t_max` or break; children whose entry
+    /// exceeds the current `t_max` are skipped, equal entries are kept.
+    /// `prefetch_leaf` is told of every leaf entered as soon as its box is
+    /// tested (when the node had other children to visit first), so that the
+    /// caller can ask for its triangles early.
     #[inline(always)]
     pub(crate) fn traverse(
         &self,
         ray: &BoxRay,
         t_min: f32,
         t_max: &mut f32,
-        mut leaf: impl FnMut(usize, &mut f32) -> ControlFlow<()>,
+        prefetch_leaf: impl Fn(u32, u32),
+        mut leaf: impl FnMut(u32, u32, &mut f32) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let nodes = &self.nodes;
         if nodes.is_empty() {
@@ -514,6 +536,19 @@ impl Bvh4 {
             let node = &nodes[current];
             let (entry, mask) = ray.entries(node, t_min4, *t_max);
             if mask != 0 {
+                if mask & (mask - 1) != 0 {
+                    let mut m = mask;
+                    while m != 0 {
+                        let lane = m.trailing_zeros() as usize;
+                        m &= m - 1;
+                        let (child, count) = (node.child[lane], node.count[lane]);
+                        if count == 0 {
+                            prefetch(std::slice::from_ref(&nodes[child as usize]));
+                        } else {
+                            prefetch_leaf(child, count);
+                        }
+                    }
+                }
                 let entry = entry.to_array();
                 let pending = |lane: u32| Pending {
                     child: node.child[lane as usize],
@@ -560,9 +595,7 @@ impl Bvh4 {
                     current = nearest.child as usize;
                     continue;
                 }
-                for slot in nearest.child..nearest.child + nearest.count {
-                    leaf(slot as usize, t_max)?;
-                }
+                leaf(nearest.child, nearest.count, t_max)?;
             }
             // Pop until an inner node still in range, running leaves on the way.
             loop {
@@ -579,9 +612,7 @@ impl Bvh4 {
                     current = p.child as usize;
                     break;
                 }
-                for slot in p.child..p.child + p.count {
-                    leaf(slot as usize, t_max)?;
-                }
+                leaf(p.child, p.count, t_max)?;
             }
         }
     }
@@ -878,10 +909,18 @@ mod tests {
             let o = Vec3A::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 30.0 - 10.0;
             let ray = BoxRay::new(o, random_direction(&mut rng));
             let mut seen = vec![0u32; bvh2.primitive_indices.len()];
-            let _ = bvh4.traverse(&ray, 0.0, &mut f32::INFINITY.clone(), |slot, _| {
-                seen[slot] += 1;
-                ControlFlow::Continue(())
-            });
+            let _ = bvh4.traverse(
+                &ray,
+                0.0,
+                &mut f32::INFINITY.clone(),
+                |_, _| {},
+                |first, count, _| {
+                    for slot in first..first + count {
+                        seen[slot as usize] += 1;
+                    }
+                    ControlFlow::Continue(())
+                },
+            );
             for (slot, &leaf) in leaf_of_slot.iter().enumerate() {
                 let enters = ray
                     .entry(bvh2.nodes[leaf].aabb(), 0.0, f32::INFINITY)
@@ -896,13 +935,19 @@ mod tests {
                 .filter_map(|&l| ray.entry(bvh2.nodes[l].aabb(), 0.0, f32::INFINITY))
                 .fold(f32::INFINITY, f32::min);
             let mut t_max = f32::INFINITY;
-            let _ = bvh4.traverse(&ray, 0.0, &mut t_max, |slot, t_max| {
-                let t = ray.entry(bvh2.nodes[leaf_of_slot[slot]].aabb(), 0.0, *t_max);
-                if let Some(t) = t {
-                    *t_max = t;
-                }
-                ControlFlow::Continue(())
-            });
+            let _ = bvh4.traverse(
+                &ray,
+                0.0,
+                &mut t_max,
+                |_, _| {},
+                |first, _, t_max| {
+                    let leaf = bvh2.nodes[leaf_of_slot[first as usize]].aabb();
+                    if let Some(t) = ray.entry(leaf, 0.0, *t_max) {
+                        *t_max = t;
+                    }
+                    ControlFlow::Continue(())
+                },
+            );
             assert_eq!(t_max, nearest);
         }
     }

@@ -156,7 +156,7 @@ impl Scene {
         let mix3 = |a: [Vec3; 3]| -> Vec3 {
             (a[0].as_dvec3() * w[0] + a[1].as_dvec3() * w[1] + a[2].as_dvec3() * w[2]).as_vec3()
         };
-        let corners = tri.map(|i| mesh.positions()[i]);
+        let corners = mh.corners;
         let local_point = mix3(corners);
         let m = inst.world_from_local.matrix3;
         let normal_matrix = inst.local_from_world.matrix3.transpose();

@@ -11,20 +11,23 @@ use crate::bounds::{Aabb, BoundingSphere};
 use crate::bvh::{self, BoxRay, Bvh4, BvhPreset};
 use crate::mesh::Mesh;
 use crate::tangent::TangentMethod;
-use crate::triangle::{self, ShearedRay, TriangleHit};
+use crate::triangle::{self, PacketHits, RayLanes, ShearedLanes, TriangleHit, TrianglePacket};
 
 /// A mesh ready for queries: the mesh behind an `Arc` (never copied per
 /// instance), a 4-wide BVH over its triangles (built by obvhs as a BVH2,
-/// then collapsed), the triangle corners laid out in BVH leaf order for the
-/// traversal, and a padded bounding sphere.
+/// then collapsed), the triangle corners laid out in BVH leaf order, four
+/// to a packet, for the 4-wide kernels, and a padded bounding sphere.
 pub struct Model {
     mesh: Arc<Mesh>,
     bvh: Bvh4,
     /// Mesh triangle of each leaf slot (the BVH2's `primitive_indices`).
     primitive_indices: Vec<u32>,
-    /// Triangle corners in leaf order: slot `i` is mesh triangle
-    /// `primitive_indices[i]`.
-    corners: Vec<[Vec3; 3]>,
+    /// Triangle corners in leaf order, four slots to a packet: slot `i` is
+    /// lane `i % 4` of packet `i / 4` and mesh triangle
+    /// `primitive_indices[i]`. Packets run across leaf boundaries (no
+    /// padding, so no memory beyond 36 B per triangle): a leaf's test masks
+    /// the lanes outside its slot range.
+    packets: Vec<TrianglePacket>,
     aabb: Aabb,
     sphere: BoundingSphere,
     /// How tangents are generated when the mesh has UVs but none supplied.
@@ -33,29 +36,29 @@ pub struct Model {
     generated_tangents: OnceLock<Option<Vec<Vec4>>>,
 }
 
-/// A triangle hit inside one model: the cheap kernel record plus the mesh's
-/// own triangle index (the BVH's reordering already resolved).
+/// A triangle hit inside one model: the cheap kernel record, the mesh's own
+/// triangle index (the BVH's reordering already resolved) and the triangle's
+/// model-space corners, so that the winner's full record needs no second,
+/// cache-missing look-up of the mesh's positions.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct ModelHit {
     pub triangle: u32,
+    pub corners: [Vec3; 3],
     pub hit: TriangleHit,
 }
 
-/// A ray in model space, prepared for the chosen kernel.
+/// A ray in model space, prepared for the chosen 4-wide kernel.
 pub(crate) enum LocalRay {
-    MollerTrumbore { origin: Vec3A, direction: Vec3A },
-    Watertight(ShearedRay),
+    MollerTrumbore(RayLanes),
+    Watertight(ShearedLanes),
 }
 
 impl LocalRay {
     #[inline(always)]
-    fn hit(&self, corners: &[Vec3; 3], t_min: f32, t_max: f32) -> Option<TriangleHit> {
-        let c = corners.map(Vec3A::from);
+    fn hits(&self, packet: &TrianglePacket, t_min: f32, t_max: f32) -> PacketHits {
         match self {
-            Self::MollerTrumbore { origin, direction } => {
-                triangle::moller_trumbore(*origin, *direction, c, t_min, t_max)
-            }
-            Self::Watertight(ray) => triangle::watertight(ray, c, t_min, t_max),
+            Self::MollerTrumbore(ray) => triangle::moller_trumbore4(ray, packet, t_min, t_max),
+            Self::Watertight(ray) => triangle::watertight4(ray, packet, t_min, t_max),
         }
     }
 }
@@ -90,16 +93,17 @@ impl Model {
         // order (`primitive_indices`) is kept.
         let bvh = Bvh4::collapse(&bvh2);
         let primitive_indices = bvh2.primitive_indices;
-        let corners = primitive_indices
+        let corners: Vec<[Vec3; 3]> = primitive_indices
             .iter()
             .map(|&i| mesh.triangle_positions(i as usize))
             .collect();
+        let packets = corners.chunks(4).map(TrianglePacket::new).collect();
         let aabb = Aabb::from_points(mesh.positions().iter().copied());
         let sphere = BoundingSphere::from_points(mesh.positions());
         Self {
             bvh,
             primitive_indices,
-            corners,
+            packets,
             aabb,
             sphere,
             mesh,
@@ -151,7 +155,7 @@ impl Model {
         use std::mem::size_of_val;
         self.bvh.bytes()
             + size_of_val(self.primitive_indices.as_slice())
-            + size_of_val(self.corners.as_slice())
+            + size_of_val(self.packets.as_slice())
     }
 
     /// Visits every triangle the local ray meets in `[t_min, t_max]`, leaves
@@ -165,17 +169,47 @@ impl Model {
         t_max: &mut f32,
         mut visit: impl FnMut(ModelHit, &mut f32) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
-        self.bvh.traverse(box_ray, t_min, t_max, |slot, t_max| {
-            match ray.hit(&self.corners[slot], t_min, *t_max) {
-                Some(hit) => visit(
-                    ModelHit {
-                        triangle: self.primitive_indices[slot],
-                        hit,
-                    },
-                    t_max,
-                ),
-                None => ControlFlow::Continue(()),
-            }
-        })
+        let packets = &self.packets;
+        let prefetch_leaf = |first: u32, count: u32| {
+            let (first, last) = (first as usize / 4, (first + count - 1) as usize / 4);
+            bvh::prefetch(&packets[first..=last]);
+        };
+        self.bvh.traverse(
+            box_ray,
+            t_min,
+            t_max,
+            prefetch_leaf,
+            |first, count, t_max| {
+                let (first, end) = (first as usize, (first + count) as usize);
+                let first_packet = first / 4;
+                for (i, packet) in packets[first_packet..end.div_ceil(4)].iter().enumerate() {
+                    // The lanes of this packet inside the leaf's slots.
+                    let base = 4 * (first_packet + i);
+                    let lo = first.saturating_sub(base);
+                    let hi = (end - base).min(4);
+                    let in_leaf = (1u32 << hi) - (1u32 << lo);
+                    let hits = ray.hits(packet, t_min, *t_max);
+                    let mut mask = hits.mask & in_leaf;
+                    while mask != 0 {
+                        let lane = mask.trailing_zeros() as usize;
+                        mask &= mask - 1;
+                        let hit = hits.hit(lane);
+                        // An earlier lane may have brought `t_max` nearer.
+                        if hit.t > *t_max {
+                            continue;
+                        }
+                        visit(
+                            ModelHit {
+                                triangle: self.primitive_indices[base + lane],
+                                corners: packet.triangle(lane),
+                                hit,
+                            },
+                            t_max,
+                        )?;
+                    }
+                }
+                ControlFlow::Continue(())
+            },
+        )
     }
 }

@@ -8,7 +8,7 @@ use crate::bvh::BoxRay;
 use crate::hit::Hit;
 use crate::model::{LocalRay, ModelHit};
 use crate::scene::{Instance, InstanceId, Scene};
-use crate::triangle::ShearedRay;
+use crate::triangle::{RayLanes, ShearedLanes, ShearedRay};
 
 /// A world-space ray `origin + t·direction`. The direction need not be
 /// unit: `t` is in units of it, in world and in model space alike.
@@ -295,13 +295,13 @@ impl Scene {
         let local_origin = inverse * (origin - inst.world_from_local.translation);
         let local_direction = inverse * direction;
         let local = match settings.kernel {
-            Kernel::MollerTrumbore => LocalRay::MollerTrumbore {
-                origin: local_origin,
-                direction: local_direction,
-            },
-            Kernel::Watertight => {
-                LocalRay::Watertight(ShearedRay::new(local_origin, local_direction))
+            Kernel::MollerTrumbore => {
+                LocalRay::MollerTrumbore(RayLanes::new(local_origin, local_direction))
             }
+            Kernel::Watertight => LocalRay::Watertight(ShearedLanes::new(&ShearedRay::new(
+                local_origin,
+                local_direction,
+            ))),
         };
         let box_ray = BoxRay::new(local_origin, local_direction);
         let cull = settings.backfaces == Backfaces::Cull;

@@ -7,7 +7,7 @@
 //! `t ∈ [t_min, t_max]` inclusive, and no absolute epsilon anywhere (a fixed
 //! determinant epsilon rejects every triangle of a small mesh, FACTS.md).
 
-use glam::{DVec2, Mat3A, Vec3A};
+use glam::{BVec4A, DVec2, Mat3A, Vec3, Vec3A, Vec4};
 
 /// The small record traversal carries; the full surface record is built once
 /// for the winner only.
@@ -76,6 +76,8 @@ pub fn moller_trumbore(
 #[derive(Clone, Copy, Debug)]
 pub struct ShearedRay {
     origin: Vec3A,
+    /// `[kx, ky, kz]`, the axes as the shear orders them.
+    axes: [usize; 3],
     /// Permutation and shear as one matrix: with `kz` the dominant axis of
     /// the direction and `kx`, `ky` following it cyclically (swapped when
     /// `direction[kz] < 0`, so winding is preserved), it maps `p − origin` to
@@ -110,6 +112,7 @@ impl ShearedRay {
         cols[kz] = Vec3A::new(-direction[kx] / dz, -direction[ky] / dz, 1.0 / dz);
         Self {
             origin,
+            axes: [kx, ky, kz],
             shear: Mat3A::from_cols(cols[0], cols[1], cols[2]),
         }
     }
@@ -170,6 +173,228 @@ pub fn watertight(
         // front face (checked against Möller–Trumbore in the tests).
         front_face: det > 0.0,
     })
+}
+
+/// Four triangles side by side for the 4-wide kernels ([`moller_trumbore4`],
+/// [`watertight4`]): `corner[k][axis]` holds, lane by lane, coordinate
+/// `axis` of corner `k` of four triangles (structure of arrays, 144 bytes,
+/// the same 36 bytes per triangle as `[Vec3; 3]`). Unused lanes hold zeros.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct TrianglePacket {
+    corner: [[Vec4; 3]; 3],
+}
+
+impl TrianglePacket {
+    /// Packs up to four triangles, `triangles[i]` into lane `i`.
+    pub(crate) fn new(triangles: &[[Vec3; 3]]) -> Self {
+        debug_assert!(triangles.len() <= 4);
+        let mut corner = [[Vec4::ZERO; 3]; 3];
+        for (lane, tri) in triangles.iter().enumerate() {
+            for (k, p) in tri.iter().enumerate() {
+                for axis in 0..3 {
+                    corner[k][axis][lane] = p[axis];
+                }
+            }
+        }
+        Self { corner }
+    }
+
+    /// The corners of the triangle in `lane`, exactly as packed.
+    pub(crate) fn triangle(&self, lane: usize) -> [Vec3; 3] {
+        let corner = |k: usize| {
+            let c = &self.corner[k];
+            Vec3::new(c[0][lane], c[1][lane], c[2][lane])
+        };
+        [corner(0), corner(1), corner(2)]
+    }
+}
+
+/// What a 4-wide kernel found: bit `i` of `mask` is set when the triangle in
+/// lane `i` is hit; the lanes of `t`, `u`, `v` and the bits of `front` then
+/// hold its [`TriangleHit`] (meaningless elsewhere).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct PacketHits {
+    pub mask: u32,
+    t: Vec4,
+    u: Vec4,
+    v: Vec4,
+    front: u32,
+}
+
+impl PacketHits {
+    /// The hit in `lane` (whose `mask` bit is set).
+    pub(crate) fn hit(&self, lane: usize) -> TriangleHit {
+        TriangleHit {
+            t: self.t[lane],
+            u: self.u[lane],
+            v: self.v[lane],
+            front_face: self.front & (1 << lane) != 0,
+        }
+    }
+}
+
+/// A ray splatted for the 4-wide kernels: each component of the origin and
+/// of the direction in every lane (exact copies).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RayLanes {
+    origin: [Vec4; 3],
+    direction: [Vec4; 3],
+}
+
+impl RayLanes {
+    pub(crate) fn new(origin: Vec3A, direction: Vec3A) -> Self {
+        Self {
+            origin: [0, 1, 2].map(|a| Vec4::splat(origin[a])),
+            direction: [0, 1, 2].map(|a| Vec4::splat(direction[a])),
+        }
+    }
+}
+
+/// `(x0·y0 + x1·y1) + x2·y2` lane by lane: glam's `Vec3A::dot` order.
+#[inline(always)]
+fn dot(x: [Vec4; 3], y: [Vec4; 3]) -> Vec4 {
+    x[0] * y[0] + x[1] * y[1] + x[2] * y[2]
+}
+
+/// `x × y` lane by lane, each component `a·b − c·d` as glam's `Vec3A::cross`.
+#[inline(always)]
+fn cross(x: [Vec4; 3], y: [Vec4; 3]) -> [Vec4; 3] {
+    [
+        x[1] * y[2] - x[2] * y[1],
+        x[2] * y[0] - x[0] * y[2],
+        x[0] * y[1] - x[1] * y[0],
+    ]
+}
+
+#[inline(always)]
+fn sub(x: [Vec4; 3], y: [Vec4; 3]) -> [Vec4; 3] {
+    [x[0] - y[0], x[1] - y[1], x[2] - y[2]]
+}
+
+/// [`moller_trumbore`] on four triangles at once: lane by lane the same
+/// operations in the same order, so the same verdicts and the same `t`, `u`,
+/// `v` bit for bit (tested against the scalar kernel).
+#[inline(always)]
+pub(crate) fn moller_trumbore4(
+    ray: &RayLanes,
+    packet: &TrianglePacket,
+    t_min: f32,
+    t_max: f32,
+) -> PacketHits {
+    let [v0, v1, v2] = packet.corner;
+    let d = ray.direction;
+    let e1 = sub(v1, v0);
+    let e2 = sub(v2, v0);
+    let p = cross(d, e2);
+    let det = dot(e1, p);
+    let inv_det = Vec4::ONE / det;
+    let s = sub(ray.origin, v0);
+    let u = dot(s, p) * inv_det;
+    let q = cross(s, e1);
+    let v = dot(d, q) * inv_det;
+    let t = dot(e2, q) * inv_det;
+    let zero = Vec4::ZERO;
+    let hit = det.cmpne(zero)
+        & u.cmpge(zero)
+        & u.cmple(Vec4::ONE)
+        & v.cmpge(zero)
+        & (u + v).cmple(Vec4::ONE)
+        & in_range(t, t_min, t_max);
+    PacketHits {
+        mask: hit.bitmask(),
+        t,
+        u,
+        v,
+        front: det.cmpgt(zero).bitmask(),
+    }
+}
+
+/// `t_min ≤ t ≤ t_max` lane by lane (false for NaN).
+#[inline(always)]
+fn in_range(t: Vec4, t_min: f32, t_max: f32) -> BVec4A {
+    t.cmpge(Vec4::splat(t_min)) & t.cmple(Vec4::splat(t_max))
+}
+
+/// A [`ShearedRay`] splatted for [`watertight4`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ShearedLanes {
+    /// The origin's components, in the order `kx, ky, kz`.
+    origin: [Vec4; 3],
+    /// `[kx, ky, kz]`.
+    axes: [usize; 3],
+    /// `−Sx`, `−Sy`, `Sz`: the shear matrix's column `kz`.
+    shear: [Vec4; 3],
+}
+
+impl ShearedLanes {
+    pub(crate) fn new(ray: &ShearedRay) -> Self {
+        let column = ray.shear.col(ray.axes[2]);
+        Self {
+            origin: ray.axes.map(|a| Vec4::splat(ray.origin[a])),
+            axes: ray.axes,
+            shear: [0, 1, 2].map(|i| Vec4::splat(column[i])),
+        }
+    }
+}
+
+/// [`watertight`] on four triangles at once: lane by lane the same
+/// operations in the same order (the shear's multiplications by 1 and
+/// additions of 0 are exact, so they are left out), hence the same verdicts
+/// and the same `t`, `u`, `v` bit for bit (tested against the scalar
+/// kernel), and watertight in the same way. Lanes with an edge function of
+/// exactly 0 get the scalar kernel's f64 recomputation.
+#[inline(always)]
+pub(crate) fn watertight4(
+    ray: &ShearedLanes,
+    packet: &TrianglePacket,
+    t_min: f32,
+    t_max: f32,
+) -> PacketHits {
+    let [kx, ky, kz] = ray.axes;
+    let sheared = |c: [Vec4; 3]| {
+        let x = c[kx] - ray.origin[0];
+        let y = c[ky] - ray.origin[1];
+        let z = c[kz] - ray.origin[2];
+        [x + ray.shear[0] * z, y + ray.shear[1] * z, ray.shear[2] * z]
+    };
+    // Three calls, not `corner.map`: array `map` is not inlined here
+    // (callgrind: a third of the kernel's instructions).
+    let [a, b, c] = [
+        sheared(packet.corner[0]),
+        sheared(packet.corner[1]),
+        sheared(packet.corner[2]),
+    ];
+    let mut u = c[0] * b[1] - c[1] * b[0];
+    let mut v = a[0] * c[1] - a[1] * c[0];
+    let mut w = b[0] * a[1] - b[1] * a[0];
+    let zero = Vec4::ZERO;
+    let mut exact_zero = (u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero)).bitmask();
+    while exact_zero != 0 {
+        let lane = exact_zero.trailing_zeros() as usize;
+        exact_zero &= exact_zero - 1;
+        let lane2 = |p: [Vec4; 3]| DVec2::new(p[0][lane] as f64, p[1][lane] as f64);
+        let [a2, b2, c2] = [lane2(a), lane2(b), lane2(c)];
+        u[lane] = (c2.x * b2.y - c2.y * b2.x) as f32;
+        v[lane] = (a2.x * c2.y - a2.y * c2.x) as f32;
+        w[lane] = (b2.x * a2.y - b2.y * a2.x) as f32;
+    }
+    let negative = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
+    let positive = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
+    let det = u + v + w;
+    let t_scaled = u * a[2] + v * b[2] + w * c[2];
+    let inv_det = Vec4::ONE / det;
+    let t = t_scaled * inv_det;
+    let hit = !(negative & positive)
+        & det.cmpne(zero)
+        & det.abs().cmplt(Vec4::INFINITY)
+        & in_range(t, t_min, t_max);
+    PacketHits {
+        mask: hit.bitmask(),
+        t,
+        u: v * inv_det,
+        v: w * inv_det,
+        front: det.cmpgt(zero).bitmask(),
+    }
 }
 
 #[cfg(test)]
@@ -356,5 +581,83 @@ mod tests {
         }
         assert!(checked > n / 2, "{checked}");
         eprintln!("shared-edge leaks: Möller–Trumbore {mt_leaks} of {checked}, watertight 0");
+    }
+
+    /// The 4-wide kernels must give, lane by lane, exactly the scalar
+    /// kernels' answers (the model traversal runs only the 4-wide ones, so
+    /// every watertightness and accuracy property of the scalar kernels
+    /// depends on this). Rays are random, aimed at a lane's shared edges and
+    /// vertices (the exact-zero f64 path), axis-aligned (zero direction
+    /// components) and far from the origin.
+    #[test]
+    fn packet_kernels_equal_the_scalar_kernels_lane_by_lane() {
+        let mut rng = crate::rng::SplitMix64::new(44);
+        let point = |rng: &mut crate::rng::SplitMix64, scale: f32| {
+            Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0 * scale - scale
+        };
+        let (mut hits, mut exact_zero_lanes) = (0, 0);
+        for case in 0..40_000 {
+            let (scale, offset) = match case % 4 {
+                0 => (1.0, Vec3::ZERO),
+                1 => (1e-3, Vec3::ZERO),
+                2 => (10.0, Vec3::splat(1e5)),
+                _ => (1.0, Vec3::new(0.0, 3.0, 0.0)),
+            };
+            // Lanes 0 and 1 share an edge; lane 2 shares a vertex with them.
+            let shared = [point(&mut rng, scale), point(&mut rng, scale)];
+            let tris: Vec<[Vec3; 3]> = (0..4)
+                .map(|lane| match lane {
+                    0 => [shared[0], shared[1], point(&mut rng, scale)],
+                    1 => [shared[1], shared[0], point(&mut rng, scale)],
+                    2 => [shared[0], point(&mut rng, scale), point(&mut rng, scale)],
+                    _ => [0; 3].map(|_| point(&mut rng, scale)),
+                })
+                .map(|t| t.map(|p| p + offset))
+                .collect();
+            let packet = TrianglePacket::new(&tris);
+            let origin = point(&mut rng, 4.0 * scale) + offset;
+            let target = match case % 3 {
+                0 => shared[0] + offset,
+                1 => shared[0].lerp(shared[1], rng.next_f32()) + offset,
+                _ => point(&mut rng, scale) + offset,
+            };
+            let mut direction = target - origin;
+            if case % 7 == 0 {
+                direction[case % 3] = 0.0;
+            }
+            if direction == Vec3::ZERO {
+                continue;
+            }
+            let (o, d) = (Vec3A::from(origin), Vec3A::from(direction));
+            let (t_min, t_max) = if case % 5 == 0 {
+                (0.5, 1.0)
+            } else {
+                (0.0, f32::INFINITY)
+            };
+            let sheared = ShearedRay::new(o, d);
+            let lanes = ShearedLanes::new(&sheared);
+            let wt4 = watertight4(&lanes, &packet, t_min, t_max);
+            let mt4 = moller_trumbore4(&RayLanes::new(o, d), &packet, t_min, t_max);
+            for (lane, tri) in tris.iter().enumerate() {
+                assert_eq!(packet.triangle(lane), *tri);
+                let c = tri.map(Vec3A::from);
+                let a = sheared.shear * (c[0] - o);
+                let b = sheared.shear * (c[1] - o);
+                let e = sheared.shear * (c[2] - o);
+                if a.x * e.y == a.y * e.x || b.x * a.y == b.y * a.x || e.x * b.y == e.y * b.x {
+                    exact_zero_lanes += 1;
+                }
+                for (scalar, packed) in [
+                    (watertight(&sheared, c, t_min, t_max), wt4),
+                    (moller_trumbore(o, d, c, t_min, t_max), mt4),
+                ] {
+                    let packed_hit = (packed.mask & (1 << lane) != 0).then(|| packed.hit(lane));
+                    assert_eq!(scalar, packed_hit, "case {case} lane {lane}");
+                    hits += scalar.is_some() as usize;
+                }
+            }
+        }
+        assert!(hits > 20_000, "{hits}");
+        assert!(exact_zero_lanes > 1_000, "{exact_zero_lanes}");
     }
 }

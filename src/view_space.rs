@@ -109,8 +109,8 @@ pub fn pick_view_space(
         let mirrored = inst.is_mirrored();
         for (triangle, corners) in mesh.triangles().iter().enumerate() {
             // Mesh::new guarantees every index is in range.
-            let corners = corners.map(|i| view_positions[i as usize]);
-            let Some(mut hit) = moller_trumbore(origin, direction, corners, 0.0, t_max) else {
+            let view_corners = corners.map(|i| view_positions[i as usize]);
+            let Some(mut hit) = moller_trumbore(origin, direction, view_corners, 0.0, t_max) else {
                 continue;
             };
             // Inclusive t_max lets an equal t through: keep the earlier
@@ -123,6 +123,7 @@ pub fn pick_view_space(
                     id.0,
                     ModelHit {
                         triangle: triangle as u32,
+                        corners: corners.map(|i| mesh.positions()[i as usize]),
                         hit,
                     },
                 ));
