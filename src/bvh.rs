@@ -1,9 +1,11 @@
-//! Our traversal over obvhs's BVH2: obvhs builds the tree, we walk it: the
-//! BVH2 itself at the top level ([`traverse`]), and for models its collapse
-//! into a 4-wide BVH ([`Bvh4`], four child boxes per `Vec4` slab test).
+//! Our traversal over obvhs's BVH2: obvhs builds the tree, we collapse it
+//! into a 4-wide BVH ([`Bvh4`], four child boxes per `Vec4` slab test) and
+//! walk that, for models and for the top level alike (the top level keeps
+//! its BVH2 for refits and copies refitted boxes into the collapse).
 //!
-//! We walk obvhs's `Bvh2` nodes ourselves (they are plain data) instead of
-//! calling its `ray_traverse`, for three measured reasons (FACTS.md):
+//! We walk our own collapse of obvhs's `Bvh2` nodes (they are plain data)
+//! instead of calling its `ray_traverse`, for three measured reasons
+//! (FACTS.md):
 //! its slab test clamps `1/0` to `2^23`, which culls nodes wrongly for the
 //! axis-aligned rays of orthographic editor views; its box test is not
 //! conservative, which loses watertightness at node boundaries; and its
@@ -132,7 +134,8 @@ pub(crate) fn build_triangles(triangles: &[Triangle], preset: BvhPreset) -> Bvh2
     bvh
 }
 
-/// The depth of the tree (root = 1), which bounds the traversal stack.
+/// The depth of the tree (root = 1).
+#[cfg(test)]
 pub(crate) fn depth(bvh: &Bvh2) -> usize {
     if bvh.nodes.is_empty() {
         return 0;
@@ -175,14 +178,16 @@ impl BoxRay {
         }
     }
 
-    /// The entry distance when the ray meets `b` within `[t_min, t_max]`.
+    /// The entry distance when the ray meets `b` within `[t_min, t_max]`:
+    /// the scalar slab test, the oracle of the 4-wide one
+    /// ([`BoxRay4::entries`]) in the tests.
     ///
     /// NaN (from `0·∞` when the origin lies on a slab plane of a zero
     /// direction component) is ignored lane by lane: `x.max(t_min)` and
     /// `x.min(t_max)` return the splat operand for a NaN `x` (SSE `maxps`
     /// semantics, and `f32::max` on other targets), so such a slab does not
     /// constrain the interval, which is right: the origin is on its face.
-    #[inline(always)]
+    #[cfg(test)]
     pub(crate) fn entry(&self, b: &ObvhsAabb, t_min: f32, t_max: f32) -> Option<f32> {
         let near = Vec3A::select(self.negative, b.max, b.min);
         let far = Vec3A::select(self.negative, b.min, b.max);
@@ -191,84 +196,6 @@ impl BoxRay {
         let entry = t_near.max(Vec3A::splat(t_min)).max_element();
         let exit = t_far.min(Vec3A::splat(t_max)).min_element();
         (entry <= exit).then_some(entry)
-    }
-}
-
-/// Nearest-first stack traversal of `bvh`. `leaf` is called with each slot
-/// of `bvh.primitive_indices` in a leaf the ray enters, and may shrink
-/// `t_max` (closest hit) or break (any hit). Nodes whose entry exceeds the
-/// current `t_max` are skipped; equal entries are kept.
-#[inline(always)]
-pub(crate) fn traverse(
-    bvh: &Bvh2,
-    depth: usize,
-    ray: &BoxRay,
-    t_min: f32,
-    t_max: &mut f32,
-    mut leaf: impl FnMut(usize, &mut f32) -> ControlFlow<()>,
-) -> ControlFlow<()> {
-    let nodes = &bvh.nodes;
-    let Some(root) = nodes.first() else {
-        return ControlFlow::Continue(());
-    };
-    if ray.entry(root.aabb(), t_min, *t_max).is_none() {
-        return ControlFlow::Continue(());
-    }
-    // The stack holds at most one entry per level. Left uninitialised: zeroing
-    // 512 bytes cost more than a box test per traversal (callgrind).
-    const INLINE: usize = 64;
-    let mut inline = [const { MaybeUninit::<(u32, f32)>::uninit() }; INLINE];
-    let mut heap = Vec::new();
-    let stack: &mut [MaybeUninit<(u32, f32)>] = if depth <= INLINE {
-        &mut inline
-    } else {
-        heap.resize(depth, MaybeUninit::uninit());
-        &mut heap
-    };
-    let mut len = 0;
-    let mut current = 0u32;
-    loop {
-        let node = &nodes[current as usize];
-        if node.is_leaf() {
-            for slot in node.first_index..node.first_index + node.prim_count {
-                leaf(slot as usize, t_max)?;
-            }
-        } else {
-            let (l, r) = (node.first_index, node.first_index + 1);
-            let tl = ray.entry(nodes[l as usize].aabb(), t_min, *t_max);
-            let tr = ray.entry(nodes[r as usize].aabb(), t_min, *t_max);
-            match (tl, tr) {
-                (Some(a), Some(b)) => {
-                    let (near, far, t_far) = if a <= b { (l, r, b) } else { (r, l, a) };
-                    stack[len].write((far, t_far));
-                    len += 1;
-                    current = near;
-                    continue;
-                }
-                (Some(_), None) => {
-                    current = l;
-                    continue;
-                }
-                (None, Some(_)) => {
-                    current = r;
-                    continue;
-                }
-                (None, None) => {}
-            }
-        }
-        // Pop the next node still in range.
-        loop {
-            if len == 0 {
-                return ControlFlow::Continue(());
-            }
-            len -= 1;
-            // SAFETY: entries below `len` were written by the push above.
-            let (next, entry) = unsafe { stack[len].assume_init() };
-            if entry <= *t_max {
-                current = next;
-                break;
-            }
-        }
     }
 }
 
@@ -282,6 +209,23 @@ pub(crate) struct Bvh4 {
     nodes: Vec<Node4>,
     /// The most entries the traversal stack can hold (see `collapse`).
     stack_bound: usize,
+}
+
+/// A lane of a 4-wide node (`node · 4 + lane`), or none.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct LaneRef(u32);
+
+/// What a BVH2 node folded into a 4-wide node (no lane of its own) maps to.
+const NO_LANE: LaneRef = LaneRef(u32::MAX);
+
+impl LaneRef {
+    fn new(node: usize, lane: usize) -> Self {
+        Self((node * 4 + lane) as u32)
+    }
+
+    fn get(self) -> (usize, usize) {
+        (self.0 as usize / 4, self.0 as usize % 4)
+    }
 }
 
 /// One inner node: the boxes of its (up to) four children, structure of
@@ -431,10 +375,17 @@ impl Bvh4 {
     /// Children boxes are the BVH2's, copied exactly, so every box still
     /// holds its primitives and the traversal stays conservative.
     pub(crate) fn collapse(bvh: &Bvh2) -> Self {
+        Self::collapse_with_lanes(bvh).0
+    }
+
+    /// [`Bvh4::collapse`], also returning for each BVH2 node the lane that
+    /// holds its box (for [`Bvh4::refit_lane`]).
+    pub(crate) fn collapse_with_lanes(bvh: &Bvh2) -> (Self, Vec<LaneRef>) {
         let src = &bvh.nodes;
         if src.is_empty() {
-            return Self::default();
+            return (Self::default(), Vec::new());
         }
+        let mut lane_of = vec![NO_LANE; src.len()];
         let mut nodes = vec![Node4::EMPTY];
         // (BVH2 node, BVH4 node it becomes, its depth): explicit work list,
         // no recursion, whatever the tree's depth.
@@ -467,6 +418,7 @@ impl Bvh4 {
             }
             for (lane, &c) in lanes.iter().enumerate() {
                 let node = &src[c];
+                lane_of[c] = LaneRef::new(n4, lane);
                 if node.is_leaf() {
                     nodes[n4].set_lane(lane, node.aabb(), node.first_index, node.prim_count);
                 } else {
@@ -480,10 +432,65 @@ impl Bvh4 {
         // Each inner node visited pushes at most 4 children and the next
         // node is popped from them, so along a root-to-leaf path of
         // `deepest` inner nodes the stack never exceeds 3·deepest + 1.
-        Self {
+        let bvh4 = Self {
             nodes,
             stack_bound: 3 * deepest + 1,
+        };
+        (bvh4, lane_of)
+    }
+
+    /// Sets the box of `lane` (a BVH2 node's lane from
+    /// [`Bvh4::collapse_with_lanes`]; nothing for a node without one): after
+    /// a refit of the BVH2, doing this for every node refitted keeps the two
+    /// trees' boxes equal.
+    pub(crate) fn refit_lane(&mut self, lane: LaneRef, b: &ObvhsAabb) {
+        if lane != NO_LANE {
+            let (node, lane) = lane.get();
+            let (child, count) = (self.nodes[node].child[lane], self.nodes[node].count[lane]);
+            self.nodes[node].set_lane(lane, b, child, count);
         }
+    }
+
+    /// Checks that every lane's box holds the boxes `leaf_box` gives for
+    /// the leaves beneath it (the property traversal needs: a box that
+    /// misses one of its leaves culls it); the first lane that does not, as
+    /// `Err`.
+    #[cfg(test)]
+    pub(crate) fn check_holds_leaves(
+        &self,
+        leaf_box: &impl Fn(u32, u32) -> ObvhsAabb,
+    ) -> Result<(), String> {
+        fn held(
+            bvh: &Bvh4,
+            n: usize,
+            leaf_box: &impl Fn(u32, u32) -> ObvhsAabb,
+        ) -> Result<ObvhsAabb, String> {
+            let node = &bvh.nodes[n];
+            let mut all = ObvhsAabb::empty();
+            for lane in 0..4 {
+                let inner = || held(bvh, node.child[lane] as usize, leaf_box);
+                let b = match node.count[lane] {
+                    0 if node.bounds[0][0][lane] == f32::INFINITY => continue,
+                    0 => inner()?,
+                    count => leaf_box(node.child[lane], count),
+                };
+                let (lo, hi) = (0..3).fold((true, true), |(lo, hi), a| {
+                    (
+                        lo && node.bounds[a][0][lane] <= b.min[a],
+                        hi && node.bounds[a][1][lane] >= b.max[a],
+                    )
+                });
+                if !(lo && hi) {
+                    return Err(format!("node {n} lane {lane} does not hold {b:?}"));
+                }
+                all = all.union(&b);
+            }
+            Ok(all)
+        }
+        if self.nodes.is_empty() {
+            return Ok(());
+        }
+        held(self, 0, leaf_box).map(|_| ())
     }
 
     /// The number of inner nodes.
@@ -496,10 +503,11 @@ impl Bvh4 {
         std::mem::size_of_val(self.nodes.as_slice())
     }
 
-    /// Nearest-first stack traversal, the contract of [`traverse`] with
-    /// `leaf` called once per leaf the ray enters, with its slot range
-    /// `(first, count)`: it may shrink `t_max` or break; children whose entry
-    /// exceeds the current `t_max` are skipped, equal entries are kept.
+    /// Nearest-first stack traversal: `leaf` is called once per leaf the ray
+    /// enters, with its slot range `(first, count)`, and may shrink `t_max`
+    /// (closest hit) or break (any hit); children whose entry exceeds the
+    /// current `t_max` are skipped, equal entries are kept (so equal-`t`
+    /// hits can be ordered by id).
     /// `prefetch_leaf` is told of every leaf entered as soon as its box is
     /// tested (when the node had other children to visit first), so that the
     /// caller can ask for its triangles early.
@@ -518,8 +526,8 @@ impl Bvh4 {
         }
         let ray = BoxRay4::new(ray);
         let t_min4 = Vec4::splat(t_min);
-        // Left uninitialised like `traverse`'s stack (zeroing it cost more
-        // than a node test per traversal). Bound: `stack_bound ≤ INLINE`
+        // Left uninitialised (zeroing it cost more than a node test per
+        // traversal, callgrind). Bound: `stack_bound ≤ INLINE`
         // for trees up to 31 levels of 4-wide nodes, else on the heap.
         const INLINE: usize = 96;
         let mut inline = [const { MaybeUninit::<Pending>::uninit() }; INLINE];

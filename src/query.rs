@@ -241,35 +241,36 @@ impl Scene {
         let origin = Vec3A::from(ray.origin);
         let direction = Vec3A::from(ray.direction);
         let world_box_ray = BoxRay::new(origin, direction);
-        crate::bvh::traverse(
-            &top.bvh,
-            top.depth,
+        top.bvh4.traverse(
             &world_box_ray,
             t_min,
             &mut t_max,
-            |slot, t_max| {
-                for &index in top.group(slot) {
-                    let Some(inst) = &self.instances[index as usize] else {
-                        continue;
-                    };
-                    if inst.mask & settings.mask == 0 || !filter(InstanceId(index)) {
-                        continue;
+            |_, _| {},
+            |first, count, t_max| {
+                for slot in first..first + count {
+                    for &index in top.group(slot as usize) {
+                        let Some(inst) = &self.instances[index as usize] else {
+                            continue;
+                        };
+                        if inst.mask & settings.mask == 0 || !filter(InstanceId(index)) {
+                            continue;
+                        }
+                        if !inst
+                            .world_sphere
+                            .intersects_ray(origin, direction, t_min, *t_max)
+                        {
+                            continue;
+                        }
+                        self.instance_hits(
+                            inst,
+                            origin,
+                            direction,
+                            settings,
+                            t_min,
+                            t_max,
+                            |mh, t_max| visit(index, mh, t_max),
+                        )?;
                     }
-                    if !inst
-                        .world_sphere
-                        .intersects_ray(origin, direction, t_min, *t_max)
-                    {
-                        continue;
-                    }
-                    self.instance_hits(
-                        inst,
-                        origin,
-                        direction,
-                        settings,
-                        t_min,
-                        t_max,
-                        |mh, t_max| visit(index, mh, t_max),
-                    )?;
                 }
                 ControlFlow::Continue(())
             },

@@ -10,7 +10,7 @@ use obvhs::{bvh2::builder::build_bvh2, bvh2::Bvh2, BvhBuildParams};
 use thiserror::Error;
 
 use crate::bounds::{Aabb, BoundingSphere};
-use crate::bvh::{self, to_obvhs};
+use crate::bvh::{self, to_obvhs, Bvh4, LaneRef};
 use crate::model::Model;
 
 /// Index of a model in its [`Scene`].
@@ -105,8 +105,14 @@ pub struct Scene {
 /// many identical boxes (FACTS.md trap 3: depth n, quadratic build, stack
 /// overflow), so duplicates placed in the same spot share one leaf entry.
 pub(crate) struct TopLevel {
-    pub bvh: Bvh2,
-    pub depth: usize,
+    /// obvhs's tree, kept for refits (its nodes and parents).
+    bvh: Bvh2,
+    /// Its 4-wide collapse, which queries walk (FACTS: one 4-wide node test
+    /// does the work of about three BVH2 visits, and the chain of dependent
+    /// node loads is half as long).
+    pub bvh4: Bvh4,
+    /// The lane of `bvh4` holding each BVH2 node's box.
+    lane_of: Vec<LaneRef>,
     /// Members of group `g`: `members[group_start[g]..group_start[g + 1]]`.
     pub group_start: Vec<u32>,
     pub members: Vec<u32>,
@@ -134,7 +140,7 @@ impl std::fmt::Debug for TopLevel {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("TopLevel")
             .field("groups", &self.group_box.len())
-            .field("depth", &self.depth)
+            .field("bvh4_nodes", &self.bvh4.len())
             .finish()
     }
 }
@@ -189,9 +195,11 @@ impl TopLevel {
                 }
             }
         }
+        let (bvh4, lane_of) = Bvh4::collapse_with_lanes(&bvh);
         Self {
-            depth: bvh::depth(&bvh),
             bvh,
+            bvh4,
+            lane_of,
             group_start,
             members,
             group_box,
@@ -225,6 +233,8 @@ impl TopLevel {
             .map(|s| self.group_box[self.bvh.primitive_indices[s as usize] as usize])
             .fold(Aabb::EMPTY, Aabb::union);
         self.bvh.nodes[node].set_aabb(to_obvhs(leaf_box));
+        self.bvh4
+            .refit_lane(self.lane_of[node], self.bvh.nodes[node].aabb());
         while node != 0 {
             node = self.parents[node] as usize;
             let first = self.bvh.nodes[node].first_index as usize;
@@ -232,6 +242,7 @@ impl TopLevel {
                 .aabb()
                 .union(self.bvh.nodes[first + 1].aabb());
             self.bvh.nodes[node].set_aabb(u);
+            self.bvh4.refit_lane(self.lane_of[node], &u);
         }
         self.moves += 1;
         true
@@ -433,6 +444,43 @@ mod tests {
         }
         let top = scene.top_level();
         assert!(top.bvh.max_depth <= 96, "{} PLOC passes", top.bvh.max_depth);
-        assert!(top.depth <= 96, "depth {}", top.depth);
+        let depth = bvh::depth(&top.bvh);
+        assert!(depth <= 96, "depth {depth}");
+    }
+
+    /// Refits change the BVH2's boxes in place and copy each into the lane
+    /// of the 4-wide tree queries walk; after every move each lane must
+    /// still hold the world boxes of all instances beneath it (recomputed
+    /// from the instances, not from either tree).
+    #[test]
+    fn refits_keep_every_lane_holding_its_instances() {
+        let mesh = Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
+        let mut scene = Scene::new();
+        let m = scene.add_model(Model::new(mesh));
+        let mut rng = crate::rng::SplitMix64::new(8);
+        let mut random_place = |scale: f32| {
+            let p = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
+            Affine3A::from_translation(p * scale)
+        };
+        let ids: Vec<_> = (0..500)
+            .map(|_| scene.add_instance(m, random_place(100.0)).unwrap())
+            .collect();
+        scene.commit();
+        for (k, &id) in ids.iter().cycle().step_by(7).take(100).enumerate() {
+            scene.set_transform(id, random_place(120.0)).unwrap();
+            let top = scene.top.get().expect("refitted in place, not dropped");
+            let leaf_box = |first: u32, count: u32| {
+                (first..first + count)
+                    .flat_map(|slot| top.group(slot as usize))
+                    .map(|&i| {
+                        world_box(scene.instances[i as usize].as_ref().unwrap(), &scene.models)
+                    })
+                    .fold(Aabb::EMPTY, Aabb::union)
+            };
+            let leaf_box = |first, count| to_obvhs(leaf_box(first, count));
+            if let Err(e) = top.bvh4.check_holds_leaves(&leaf_box) {
+                panic!("after move {k}: {e}");
+            }
+        }
     }
 }
