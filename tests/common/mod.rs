@@ -428,10 +428,13 @@ impl WorldTriangles {
     /// The closest-hit check: [`agrees`], plus the tie `agrees` cannot see
     /// because it lacks the engine's barycentrics: the engine hits a
     /// triangle within that triangle's own slack of its edge, at the oracle's
-    /// closest `t` (within either hit's slack), or with no oracle hit at all.
-    /// (Found on a UV sphere's pole fan: an orthographic ray at the exact
-    /// pole height touches only the pole vertex in exact arithmetic; the f32
-    /// kernel reports a fan triangle seen at |cos θ| ≈ 2e-4, 9e-4 before it.)
+    /// closest `t` (within either hit's slack) or nearer, or with no oracle
+    /// hit at all. (Found on a UV sphere's pole fan: an orthographic ray at
+    /// the exact pole height touches only the pole vertex in exact
+    /// arithmetic; the f32 kernel reports a fan triangle seen at
+    /// |cos θ| ≈ 2e-4, 9e-4 before it. And by proptest: Möller–Trumbore
+    /// reports a hit 4.7e-7 outside a boundary edge, with the oracle's first
+    /// hit 60 % further on.)
     pub fn check_closest(
         &self,
         ray: &Ray,
@@ -445,10 +448,10 @@ impl WorldTriangles {
         let Some((gap, slack)) = self.engine_gap_and_slack(ray, h) else {
             return plain;
         };
-        let same_t = oracle
-            .first()
-            .is_none_or(|b| (h.t as f64 - b.t).abs() * b.speed <= slack.max(b.slack));
-        if gap < slack && same_t {
+        let same_t_or_nearer = oracle.first().is_none_or(|b| {
+            (h.t as f64) < b.t || (h.t as f64 - b.t).abs() * b.speed <= slack.max(b.slack)
+        });
+        if gap < slack && same_t_or_nearer {
             Ok(())
         } else {
             Err(format!("{e} (engine edge gap {gap:e}, slack {slack:e})"))
@@ -626,38 +629,49 @@ pub fn uv_sphere(segments: u32, rings: u32, radius: f32, center: Vec3) -> Mesh {
 
 /// Whether the engine's closest hit (instance, triangle, t) agrees with the
 /// oracle: the same triangle with the same `t` (within the oracle hit's
-/// slack), or a *tie*: the engine's `t` is the oracle's best within its slack
+/// slack), or a *tie*: the engine's `t` is the oracle's within its slack
 /// and the engine's triangle is one the oracle also hits (two surfaces at
-/// one distance: a shared edge or vertex, coincident copies), or the oracle's
-/// best is near an edge, where f32 rounding decides which side the ray
-/// passes. A miss is a tie only when every oracle hit is near an edge.
+/// one distance: a shared edge or vertex, coincident copies), or the oracle
+/// hit is near an edge, where f32 rounding decides which side the ray
+/// passes. Oracle hits near an edge may be missed altogether: the engine's
+/// answer is judged against the first oracle hit it did not skip (found by
+/// proptest: Möller–Trumbore passes between two triangles 5e-7 from their
+/// shared edge and reports the surface behind, 1 % further). A miss is a
+/// tie only when every oracle hit is near an edge.
 pub fn agrees(engine: Option<(InstanceId, u32, f32)>, oracle: &[OracleHit]) -> Result<(), String> {
-    match (engine, oracle.first()) {
-        (None, None) => Ok(()),
-        (None, Some(_)) if oracle.iter().all(OracleHit::near_edge) => Ok(()),
-        (None, Some(best)) => Err(format!("engine missed, oracle hit {best:?}")),
-        (Some(e), None) => Err(format!("engine hit {e:?}, oracle missed")),
-        (Some((inst, tri, t)), Some(best)) => {
-            if inst == best.instance && tri == best.triangle {
-                return if best.same_t(t) {
-                    Ok(())
-                } else {
-                    Err(format!("t {t} vs {best:?}"))
-                };
-            }
-            let tie = best.same_t(t)
-                && (oracle
-                    .iter()
-                    .any(|h| h.instance == inst && h.triangle == tri)
-                    || best.near_edge());
-            if tie {
+    let Some((inst, tri, t)) = engine else {
+        return match oracle.first() {
+            None => Ok(()),
+            Some(_) if oracle.iter().all(OracleHit::near_edge) => Ok(()),
+            Some(best) => Err(format!("engine missed, oracle hit {best:?}")),
+        };
+    };
+    let engine_is_an_oracle_hit = oracle
+        .iter()
+        .any(|h| h.instance == inst && h.triangle == tri);
+    for h in oracle {
+        if h.instance == inst && h.triangle == tri {
+            return if h.same_t(t) {
                 Ok(())
             } else {
-                Err(format!(
-                    "engine ({inst:?}, {tri}, t={t}) vs oracle best {best:?}"
-                ))
-            }
+                Err(format!("t {t} vs {h:?}"))
+            };
         }
+        if h.same_t(t) && (engine_is_an_oracle_hit || h.near_edge()) {
+            return Ok(());
+        }
+        if !h.near_edge() {
+            return Err(format!(
+                "engine ({inst:?}, {tri}, t={t}) vs oracle best {:?}",
+                oracle[0]
+            ));
+        }
+    }
+    match oracle.first() {
+        None => Err(format!("engine hit ({inst:?}, {tri}, t={t}), oracle missed")),
+        Some(best) => Err(format!(
+            "engine ({inst:?}, {tri}, t={t}) vs oracle best {best:?}"
+        )),
     }
 }
 
