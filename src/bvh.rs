@@ -439,6 +439,20 @@ impl Bvh4 {
         (bvh4, lane_of)
     }
 
+    /// Replaces every leaf's slot range `(first, count)` by `f(first,
+    /// count)` (a range of whatever the caller's leaves index; `count ≥ 1`).
+    pub(crate) fn remap_leaves(&mut self, f: impl Fn(u32, u32) -> (u32, u32)) {
+        for node in &mut self.nodes {
+            for lane in 0..4 {
+                if node.count[lane] > 0 {
+                    let (first, count) = f(node.child[lane], node.count[lane]);
+                    debug_assert!(count > 0);
+                    (node.child[lane], node.count[lane]) = (first, count);
+                }
+            }
+        }
+    }
+
     /// Sets the box of `lane` (a BVH2 node's lane from
     /// [`Bvh4::collapse_with_lanes`]; nothing for a node without one): after
     /// a refit of the BVH2, doing this for every node refitted keeps the two

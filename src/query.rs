@@ -247,30 +247,28 @@ impl Scene {
             &mut t_max,
             |_, _| {},
             |first, count, t_max| {
-                for slot in first..first + count {
-                    for &index in top.group(slot as usize) {
-                        let Some(inst) = &self.instances[index as usize] else {
-                            continue;
-                        };
-                        if inst.mask & settings.mask == 0 || !filter(InstanceId(index)) {
-                            continue;
-                        }
-                        if !inst
-                            .world_sphere
-                            .intersects_ray(origin, direction, t_min, *t_max)
-                        {
-                            continue;
-                        }
-                        self.instance_hits(
-                            inst,
-                            origin,
-                            direction,
-                            settings,
-                            t_min,
-                            t_max,
-                            |mh, t_max| visit(index, mh, t_max),
-                        )?;
+                for &index in top.members(first, count) {
+                    let Some(inst) = &self.instances[index as usize] else {
+                        continue;
+                    };
+                    if inst.mask & settings.mask == 0 || !filter(InstanceId(index)) {
+                        continue;
                     }
+                    if !inst
+                        .world_sphere
+                        .intersects_ray(origin, direction, t_min, *t_max)
+                    {
+                        continue;
+                    }
+                    self.instance_hits(
+                        inst,
+                        origin,
+                        direction,
+                        settings,
+                        t_min,
+                        t_max,
+                        |mh, t_max| visit(index, mh, t_max),
+                    )?;
                 }
                 ControlFlow::Continue(())
             },

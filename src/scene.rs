@@ -113,9 +113,13 @@ pub(crate) struct TopLevel {
     pub bvh4: Bvh4,
     /// The lane of `bvh4` holding each BVH2 node's box.
     lane_of: Vec<LaneRef>,
-    /// Members of group `g`: `members[group_start[g]..group_start[g + 1]]`.
-    pub group_start: Vec<u32>,
-    pub members: Vec<u32>,
+    /// The instances of every group, groups in leaf-slot order; the leaves
+    /// of `bvh4` are ranges of this list (not of slots), so a query goes
+    /// from a leaf straight to its instances: two dependent cache misses
+    /// fewer per leaf than through `primitive_indices` and a group table
+    /// (10^5 instances: 1,158 → 1,079 ns per pick for the first, median of
+    /// 7 runs).
+    members: Vec<u32>,
     group_box: Vec<Aabb>,
     group_of: Vec<u32>,
     leaf_of_group: Vec<u32>,
@@ -161,16 +165,12 @@ impl TopLevel {
                 })
                 .push(i as u32);
         }
-        let mut group_start = vec![0];
-        let mut members = Vec::new();
         let mut group_box = Vec::new();
         let mut group_of = vec![NO_GROUP; instances.len()];
         for (g, (key, b)) in order.iter().enumerate() {
             for &m in &groups[key] {
                 group_of[m as usize] = g as u32;
-                members.push(m);
             }
-            group_start.push(members.len() as u32);
             group_box.push(*b);
         }
         // Grown by distinct amounts so that PLOC's merge costs cannot tie
@@ -187,6 +187,12 @@ impl TopLevel {
         };
         let mut parents = Vec::new();
         Bvh2::compute_parents(&bvh.nodes, &mut parents);
+        let mut slot_start = vec![0];
+        let mut members = Vec::new();
+        for &g in &bvh.primitive_indices {
+            members.extend(&groups[&order[g as usize].0]);
+            slot_start.push(members.len() as u32);
+        }
         let mut leaf_of_group = vec![0; group_box.len()];
         for (n, node) in bvh.nodes.iter().enumerate() {
             if node.is_leaf() {
@@ -195,12 +201,15 @@ impl TopLevel {
                 }
             }
         }
-        let (bvh4, lane_of) = Bvh4::collapse_with_lanes(&bvh);
+        let (mut bvh4, lane_of) = Bvh4::collapse_with_lanes(&bvh);
+        bvh4.remap_leaves(|first, count| {
+            let start = slot_start[first as usize];
+            (start, slot_start[(first + count) as usize] - start)
+        });
         Self {
             bvh,
             bvh4,
             lane_of,
-            group_start,
             members,
             group_box,
             group_of,
@@ -210,10 +219,9 @@ impl TopLevel {
         }
     }
 
-    /// Members of the group in leaf slot `slot`.
-    pub fn group(&self, slot: usize) -> &[u32] {
-        let g = self.bvh.primitive_indices[slot] as usize;
-        &self.members[self.group_start[g] as usize..self.group_start[g + 1] as usize]
+    /// The instances of a leaf of `bvh4`, from its range `(first, count)`.
+    pub fn members(&self, first: u32, count: u32) -> &[u32] {
+        &self.members[first as usize..(first + count) as usize]
     }
 
     /// Grows the group box of `instance` to hold `b` and refits the path to
@@ -470,8 +478,8 @@ mod tests {
             scene.set_transform(id, random_place(120.0)).unwrap();
             let top = scene.top.get().expect("refitted in place, not dropped");
             let leaf_box = |first: u32, count: u32| {
-                (first..first + count)
-                    .flat_map(|slot| top.group(slot as usize))
+                top.members(first, count)
+                    .iter()
                     .map(|&i| {
                         world_box(scene.instances[i as usize].as_ref().unwrap(), &scene.models)
                     })

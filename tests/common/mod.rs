@@ -668,7 +668,9 @@ pub fn agrees(engine: Option<(InstanceId, u32, f32)>, oracle: &[OracleHit]) -> R
         }
     }
     match oracle.first() {
-        None => Err(format!("engine hit ({inst:?}, {tri}, t={t}), oracle missed")),
+        None => Err(format!(
+            "engine hit ({inst:?}, {tri}, t={t}), oracle missed"
+        )),
         Some(best) => Err(format!(
             "engine ({inst:?}, {tri}, t={t}) vs oracle best {best:?}"
         )),
