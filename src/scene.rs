@@ -151,27 +151,22 @@ impl std::fmt::Debug for TopLevel {
 
 impl TopLevel {
     fn build(instances: &[Option<Instance>], models: &[Model]) -> Self {
-        let mut groups: HashMap<[u32; 6], Vec<u32>> = HashMap::new();
-        let mut order = Vec::new();
+        // One hash look-up per instance; everything after indexes by group.
+        let mut group_index: HashMap<[u32; 6], u32> = HashMap::new();
+        let mut group_members: Vec<Vec<u32>> = Vec::new();
+        let mut group_box = Vec::new();
+        let mut group_of = vec![NO_GROUP; instances.len()];
         for (i, inst) in instances.iter().enumerate() {
             let Some(inst) = inst else { continue };
             let b = world_box(inst, models);
             let key = [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(f32::to_bits);
-            groups
-                .entry(key)
-                .or_insert_with(|| {
-                    order.push((key, b));
-                    Vec::new()
-                })
-                .push(i as u32);
-        }
-        let mut group_box = Vec::new();
-        let mut group_of = vec![NO_GROUP; instances.len()];
-        for (g, (key, b)) in order.iter().enumerate() {
-            for &m in &groups[key] {
-                group_of[m as usize] = g as u32;
-            }
-            group_box.push(*b);
+            let g = *group_index.entry(key).or_insert_with(|| {
+                group_box.push(b);
+                group_members.push(Vec::new());
+                group_box.len() as u32 - 1
+            });
+            group_members[g as usize].push(i as u32);
+            group_of[i] = g;
         }
         // Grown by distinct amounts so that PLOC's merge costs cannot tie
         // (a regular row of equal objects, near-duplicates): see `tie_broken`.
@@ -190,7 +185,7 @@ impl TopLevel {
         let mut slot_start = vec![0];
         let mut members = Vec::new();
         for &g in &bvh.primitive_indices {
-            members.extend(&groups[&order[g as usize].0]);
+            members.extend(&group_members[g as usize]);
             slot_start.push(members.len() as u32);
         }
         let mut leaf_of_group = vec![0; group_box.len()];
