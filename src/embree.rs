@@ -44,8 +44,11 @@ use embree3::{
 use glam::{DMat3, Mat4, Vec3};
 use thiserror::Error;
 
+use crate::hit::Hit;
+use crate::model::ModelHit;
 use crate::query::Ray;
 use crate::scene::{InstanceId, ModelId, Scene};
+use crate::triangle::TriangleHit;
 
 /// Embree's BVH build quality (`RTCBuildQuality`), for both levels.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -237,6 +240,30 @@ impl EmbreeScene {
             geometric_normal,
             front_face: ray.direction.dot(geometric_normal) < 0.0,
         })
+    }
+
+    /// [`EmbreeScene::cast_ray`] completed into the engine's full [`Hit`]
+    /// (world point, normals, UV, tangent frame) by the code that completes
+    /// [`Scene::cast_ray`]'s winner: what an editor would still have to do
+    /// with Embree's answer, so the bench can compare like with like.
+    /// `scene` must be the one this was built from.
+    pub fn cast_ray_hit(&self, scene: &Scene, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
+        let h = self.cast_ray(ray, t_min, t_max)?;
+        let inst = scene.instance(h.instance)?;
+        let corners = scene.model(inst.model)?.mesh().triangle_positions(h.triangle as usize);
+        // `TriangleHit::front_face` is in the model's winding.
+        let hit = TriangleHit {
+            t: h.t,
+            u: h.u,
+            v: h.v,
+            front_face: h.front_face != inst.is_mirrored(),
+        };
+        let mh = ModelHit {
+            triangle: h.triangle,
+            corners,
+            hit,
+        };
+        Some(scene.make_hit(h.instance.0, inst, mh))
     }
 
     /// `true` when anything is hit in `[t_min, t_max]` (`rtcOccluded1`).

@@ -159,6 +159,55 @@ fn embree_answers_match_the_f64_oracle_in_our_terms() {
     );
 }
 
+/// `cast_ray_hit` completes Embree's answer with the engine's own code: on
+/// the same triangle it must give the engine's `Hit` (a UV sphere among
+/// mirrored and sheared instances, so the frame and the winding flip are
+/// both exercised). Oracle: the engine's `cast_ray`, itself checked
+/// against f64 brute force elsewhere.
+#[test]
+fn cast_ray_hit_gives_the_engines_hit_on_the_same_triangle() {
+    let mut scene = procedural_scene(4, Vec3::ZERO);
+    let sphere = scene.add_model(Model::new(common::uv_sphere(24, 12, 1.5, Vec3::ZERO)));
+    let mut rng = Rng(21);
+    for _ in 0..4 {
+        scene.add_instance(sphere, mild_transform(&mut rng, Vec3::ZERO)).unwrap();
+    }
+    let embree = EmbreeScene::from_scene(&scene);
+    let (mut same, mut framed, mut mirrored) = (0, 0, 0);
+    for ray in aimed_rays(&scene, &mut rng, 2000) {
+        let (Some(e), Some(h)) = (
+            embree.cast_ray_hit(&scene, &ray, 0.0, f32::INFINITY),
+            scene.cast_ray(&ray, &RayCastSettings::default()),
+        ) else {
+            continue;
+        };
+        if (e.instance, e.triangle) != (h.instance, h.triangle) {
+            continue; // a tie: another triangle at the same t
+        }
+        same += 1;
+        mirrored += scene.instance(h.instance).unwrap().is_mirrored() as usize;
+        assert_eq!(e.front_face, h.front_face, "{ray:?}");
+        // Embree's own u, v (f32 inverse into the instance, its robust
+        // kernel) differ from ours by up to ~5e-4 on grazing rays: the
+        // tolerances check the completion, not Embree's precision.
+        assert!(e.point.distance(h.point) < 5e-3, "{e:?} vs {h:?}");
+        assert!(e.geometric_normal.dot(h.geometric_normal) > 1.0 - 1e-6);
+        match (e.uv, h.uv) {
+            (Some(a), Some(b)) => assert!(a.distance(b) < 5e-3, "{a} vs {b}"),
+            (a, b) => assert_eq!(a.is_some(), b.is_some()),
+        }
+        match (e.frame, h.frame) {
+            (Some(a), Some(b)) => {
+                framed += 1;
+                assert!(a.normal.dot(b.normal) > 0.999 && a.tangent.dot(b.tangent) > 0.999);
+                assert_eq!(a.handedness, b.handedness);
+            }
+            (a, b) => assert_eq!(a.is_some(), b.is_some()),
+        }
+    }
+    assert!(same > 1000 && framed > 100 && mirrored > 50, "{same} {framed} {mirrored}");
+}
+
 #[test]
 fn intersects_agrees_with_cast_ray_and_respects_t_max() {
     let scene = procedural_scene(3, Vec3::ZERO);

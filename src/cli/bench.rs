@@ -126,9 +126,24 @@ fn methods(w: &Workload) -> Vec<Method<'_>> {
         let b = embree.build_time();
         let build_ms = (b.models + b.top).as_secs_f64() * 1e3;
         let bytes_per_triangle = embree.bytes().map_or(f64::NAN, |b| b as f64 / tris);
+        let embree = std::rc::Rc::new(embree);
+        let hit_only = embree.clone();
         methods.push(Method {
             name: "embree",
-            pick: Box::new(move |r: &Ray| embree.cast_ray(r, 0.0, f32::INFINITY).is_some()),
+            pick: Box::new(move |r: &Ray| hit_only.cast_ray(r, 0.0, f32::INFINITY).is_some()),
+            build_ms,
+            bytes_per_triangle,
+            brute_force: false,
+        });
+        // Embree's answer completed into the same `Hit` as ours (point,
+        // normals, UV, frame): like with like.
+        methods.push(Method {
+            name: "embree-hit",
+            pick: Box::new(move |r: &Ray| {
+                embree
+                    .cast_ray_hit(&w.scene, r, 0.0, f32::INFINITY)
+                    .is_some()
+            }),
             build_ms,
             bytes_per_triangle,
             brute_force: false,
@@ -252,7 +267,7 @@ fn render_table(rows: &[Row], throughput: &[(usize, usize, (f64, f64, usize))]) 
             }
         );
     }
-    s += "\n| instances | triangles/model | instanced triangles | speedup over view-relative | speedup over view-naive | raypick-watertight / embree |\n|---:|---:|---:|---:|---:|---:|\n";
+    s += "\n| instances | triangles/model | instanced triangles | speedup over view-relative | speedup over view-naive | raypick-watertight / embree | raypick-watertight / embree-hit |\n|---:|---:|---:|---:|---:|---:|---:|\n";
     let mut rungs: Vec<(usize, usize)> = rows.iter().map(|r| (r.instances, r.triangles)).collect();
     rungs.dedup();
     for (i, t) in rungs {
@@ -267,11 +282,12 @@ fn render_table(rows: &[Row], throughput: &[(usize, usize, (f64, f64, usize))]) 
         };
         let base = median("raypick-watertight");
         s += &format!(
-            "| {i} | {t} | {} | {} | {} | {} |\n",
+            "| {i} | {t} | {} | {} | {} | {} | {} |\n",
             i * t,
             ratio(median("view-relative"), base),
             ratio(median("view-naive"), base),
-            ratio(base, median("embree"))
+            ratio(base, median("embree")),
+            ratio(base, median("embree-hit"))
         );
     }
     s += "\n| instances | triangles/model | rays/s, 1 thread | rays/s, all threads | threads |\n|---:|---:|---:|---:|---:|\n";
