@@ -134,7 +134,11 @@ const NO_GROUP: u32 = u32::MAX;
 /// ray, so small leaves pay; measured by callgrind against `very_fast`
 /// (up to 8 per leaf): 1e5 instances 8,794 → 6,202 instructions per pick,
 /// 100 instances 5,203 → 4,602; build of 1e5 instances 62 → 86 ms
-/// (`very_slow` reached 5,832 but took 590 ms, too slow for edits).
+/// (`very_slow` reached 5,832 but took 590 ms, too slow for edits). With
+/// the 4-wide walk, more reinsertion (`reinsertion_batch_ratio` 0.5, no
+/// post-collapse pass) took picks at 1e5 instances from ~1,066 to ~960 ns
+/// (medians of 5 runs) but the build from 95 to 190 ms: not taken, an
+/// addition to a large scene already costs a rebuild on the next query.
 const TOP_LEVEL_BUILD: BvhBuildParams = BvhBuildParams {
     max_prims_per_leaf: 1,
     ..BvhBuildParams::medium_build()
