@@ -199,10 +199,11 @@ impl BoxRay {
     }
 }
 
-/// A 4-wide BVH collapsed from obvhs's BVH2 after the build, for the model
-/// level (FACTS: one SIMD test of four child boxes does the work of three
-/// BVH2 node visits). The BVH2's `primitive_indices` (leaf slots) are kept by
-/// the caller: leaves here are ranges of those slots.
+/// A 4-wide BVH collapsed from obvhs's BVH2 after the build, for both
+/// levels (FACTS: one SIMD test of four child boxes does the work of three
+/// BVH2 node visits). Leaves are ranges `(first, count)`: of the BVH2's leaf
+/// slots after the collapse (the caller keeps `primitive_indices`), or of
+/// whatever the caller maps them to with [`Bvh4::remap_leaves`].
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Bvh4 {
     /// Inner nodes; the root is `nodes[0]` (empty for an empty BVH2).
