@@ -250,7 +250,10 @@ impl EmbreeScene {
     pub fn cast_ray_hit(&self, scene: &Scene, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
         let h = self.cast_ray(ray, t_min, t_max)?;
         let inst = scene.instance(h.instance)?;
-        let corners = scene.model(inst.model)?.mesh().triangle_positions(h.triangle as usize);
+        let corners = scene
+            .model(inst.model)?
+            .mesh()
+            .triangle_positions(h.triangle as usize);
         // `TriangleHit::front_face` is in the model's winding.
         let hit = TriangleHit {
             t: h.t,

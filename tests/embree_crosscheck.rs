@@ -170,7 +170,9 @@ fn cast_ray_hit_gives_the_engines_hit_on_the_same_triangle() {
     let sphere = scene.add_model(Model::new(common::uv_sphere(24, 12, 1.5, Vec3::ZERO)));
     let mut rng = Rng(21);
     for _ in 0..4 {
-        scene.add_instance(sphere, mild_transform(&mut rng, Vec3::ZERO)).unwrap();
+        scene
+            .add_instance(sphere, mild_transform(&mut rng, Vec3::ZERO))
+            .unwrap();
     }
     let embree = EmbreeScene::from_scene(&scene);
     let (mut same, mut framed, mut mirrored) = (0, 0, 0);
@@ -205,7 +207,10 @@ fn cast_ray_hit_gives_the_engines_hit_on_the_same_triangle() {
             (a, b) => assert_eq!(a.is_some(), b.is_some()),
         }
     }
-    assert!(same > 1000 && framed > 100 && mirrored > 50, "{same} {framed} {mirrored}");
+    assert!(
+        same > 1000 && framed > 100 && mirrored > 50,
+        "{same} {framed} {mirrored}"
+    );
 }
 
 #[test]
