@@ -93,11 +93,12 @@ impl Model {
         // order (`primitive_indices`) is kept.
         let bvh = Bvh4::collapse(&bvh2);
         let primitive_indices = bvh2.primitive_indices;
-        let corners: Vec<[Vec3; 3]> = primitive_indices
-            .iter()
-            .map(|&i| mesh.triangle_positions(i as usize))
+        let packets = primitive_indices
+            .chunks(4)
+            .map(|slots| {
+                TrianglePacket::new(slots.iter().map(|&i| mesh.triangle_positions(i as usize)))
+            })
             .collect();
-        let packets = corners.chunks(4).map(TrianglePacket::new).collect();
         let aabb = Aabb::from_points(mesh.positions().iter().copied());
         let sphere = BoundingSphere::from_points(mesh.positions());
         Self {

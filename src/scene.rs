@@ -117,8 +117,7 @@ pub(crate) struct TopLevel {
     /// of `bvh4` are ranges of this list (not of slots), so a query goes
     /// from a leaf straight to its instances: two dependent cache misses
     /// fewer per leaf than through `primitive_indices` and a group table
-    /// (10^5 instances: 1,158 → 1,079 ns per pick for the first, median of
-    /// 7 runs).
+    /// (10^5 instances: 1,158 → 1,015 ns per pick, medians of 7 runs).
     members: Vec<u32>,
     group_box: Vec<Aabb>,
     group_of: Vec<u32>,

@@ -142,14 +142,7 @@ pub fn watertight(
     let mut v = ax * cy - ay * cx;
     let mut w = bx * ay - by * ax;
     if u == 0.0 || v == 0.0 || w == 0.0 {
-        let [a2, b2, c2] = [
-            DVec2::new(ax as f64, ay as f64),
-            DVec2::new(bx as f64, by as f64),
-            DVec2::new(cx as f64, cy as f64),
-        ];
-        u = (c2.x * b2.y - c2.y * b2.x) as f32;
-        v = (a2.x * c2.y - a2.y * c2.x) as f32;
-        w = (b2.x * a2.y - b2.y * a2.x) as f32;
+        [u, v, w] = edge_functions_f64([ax, ay], [bx, by], [cx, cy]);
     }
     if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
         return None;
@@ -185,11 +178,11 @@ pub(crate) struct TrianglePacket {
 }
 
 impl TrianglePacket {
-    /// Packs up to four triangles, `triangles[i]` into lane `i`.
-    pub(crate) fn new(triangles: &[[Vec3; 3]]) -> Self {
-        debug_assert!(triangles.len() <= 4);
+    /// Packs up to four triangles, the `i`-th into lane `i`.
+    pub(crate) fn new(triangles: impl IntoIterator<Item = [Vec3; 3]>) -> Self {
         let mut corner = [[Vec4::ZERO; 3]; 3];
-        for (lane, tri) in triangles.iter().enumerate() {
+        for (lane, tri) in triangles.into_iter().enumerate() {
+            assert!(lane < 4, "a packet holds four triangles");
             for (k, p) in tri.iter().enumerate() {
                 for axis in 0..3 {
                     corner[k][axis][lane] = p[axis];
@@ -372,11 +365,8 @@ pub(crate) fn watertight4(
     while exact_zero != 0 {
         let lane = exact_zero.trailing_zeros() as usize;
         exact_zero &= exact_zero - 1;
-        let lane2 = |p: [Vec4; 3]| DVec2::new(p[0][lane] as f64, p[1][lane] as f64);
-        let [a2, b2, c2] = [lane2(a), lane2(b), lane2(c)];
-        u[lane] = (c2.x * b2.y - c2.y * b2.x) as f32;
-        v[lane] = (a2.x * c2.y - a2.y * c2.x) as f32;
-        w[lane] = (b2.x * a2.y - b2.y * a2.x) as f32;
+        let xy = |p: [Vec4; 3]| [p[0][lane], p[1][lane]];
+        [u[lane], v[lane], w[lane]] = edge_functions_f64(xy(a), xy(b), xy(c));
     }
     let negative = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
     let positive = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
@@ -395,6 +385,19 @@ pub(crate) fn watertight4(
         v: w * inv_det,
         front: det.cmpgt(zero).bitmask(),
     }
+}
+
+/// The watertight kernel's edge functions `U`, `V`, `W` of the sheared
+/// corners' `(x, y)`, recomputed in f64 (the f32 products are exact there),
+/// for when one rounded to exactly 0 in f32 and its sign must be the true
+/// one. Shared by [`watertight`] and [`watertight4`].
+fn edge_functions_f64(a: [f32; 2], b: [f32; 2], c: [f32; 2]) -> [f32; 3] {
+    let [a, b, c] = [a, b, c].map(|p| DVec2::new(p[0] as f64, p[1] as f64));
+    [
+        (c.x * b.y - c.y * b.x) as f32,
+        (a.x * c.y - a.y * c.x) as f32,
+        (b.x * a.y - b.y * a.x) as f32,
+    ]
 }
 
 #[cfg(test)]
@@ -614,7 +617,7 @@ mod tests {
                 })
                 .map(|t| t.map(|p| p + offset))
                 .collect();
-            let packet = TrianglePacket::new(&tris);
+            let packet = TrianglePacket::new(tris.iter().copied());
             let origin = point(&mut rng, 4.0 * scale) + offset;
             let target = match case % 3 {
                 0 => shared[0] + offset,

@@ -127,10 +127,10 @@ fn methods(w: &Workload) -> Vec<Method<'_>> {
         let build_ms = (b.models + b.top).as_secs_f64() * 1e3;
         let bytes_per_triangle = embree.bytes().map_or(f64::NAN, |b| b as f64 / tris);
         let embree = std::rc::Rc::new(embree);
-        let hit_only = embree.clone();
+        let bare = embree.clone();
         methods.push(Method {
             name: "embree",
-            pick: Box::new(move |r: &Ray| hit_only.cast_ray(r, 0.0, f32::INFINITY).is_some()),
+            pick: Box::new(move |r: &Ray| bare.cast_ray(r, 0.0, f32::INFINITY).is_some()),
             build_ms,
             bytes_per_triangle,
             brute_force: false,
