@@ -69,8 +69,8 @@ use glam::{DAffine3, DVec3, Vec3};
 use crate::rng::SplitMix64;
 
 use crate::camera::{Camera, Projection};
-use crate::embree::{EmbreeHit, EmbreeScene};
-use crate::hit::Hit;
+use crate::embree::EmbreeScene;
+use crate::hit::{Hit, RayHit};
 use crate::query::{Kernel, Ray, RayCastSettings};
 use crate::scene::{Instance, InstanceId, Scene};
 
@@ -192,8 +192,8 @@ impl From<&Hit> for HitSummary {
     }
 }
 
-impl From<&EmbreeHit> for HitSummary {
-    fn from(h: &EmbreeHit) -> Self {
+impl From<&RayHit> for HitSummary {
+    fn from(h: &RayHit) -> Self {
         Self {
             instance: h.instance,
             triangle: h.triangle,
@@ -537,7 +537,7 @@ fn compare(
     samples: &mut Vec<[f64; 3]>,
     ray: Ray,
     raypick: Option<&Hit>,
-    embree: Option<&EmbreeHit>,
+    embree: Option<&RayHit>,
 ) {
     row.rays += 1;
     let (r, e) = (raypick.map(HitSummary::from), embree.map(HitSummary::from));

@@ -44,11 +44,9 @@ use embree3::{
 use glam::{DMat3, Mat4, Vec3};
 use thiserror::Error;
 
-use crate::hit::Hit;
-use crate::model::ModelHit;
+use crate::hit::{Hit, RayHit};
 use crate::query::Ray;
 use crate::scene::{InstanceId, ModelId, Scene};
-use crate::triangle::TriangleHit;
 
 /// Embree's BVH build quality (`RTCBuildQuality`), for both levels.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -106,33 +104,6 @@ pub struct EmbreeBuildTime {
     pub models: Duration,
     /// The instances and the top-level BVH.
     pub top: Duration,
-}
-
-/// Embree's closest hit, in raypick's terms.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EmbreeHit {
-    /// The instance hit (Embree's `instID[0]` mapped back).
-    pub instance: InstanceId,
-    /// Its model.
-    pub model: ModelId,
-    /// Index into the model mesh's own triangle list (Embree's `primID`).
-    pub triangle: u32,
-    /// Ray parameter in units of the given direction (Embree's `tfar`;
-    /// Embree does not re-normalise the direction into instances).
-    pub t: f32,
-    /// Barycentric weight of `v1` (`-0.0` returned as `0.0`).
-    pub u: f32,
-    /// Barycentric weight of `v2` (`-0.0` returned as `0.0`).
-    pub v: f32,
-    /// Unit world normal in [`Hit::geometric_normal`](crate::Hit)'s
-    /// convention: Embree's object-space, unnormalised
-    /// `Ng = cross(v1 − v0, v2 − v0)` through the inverse transpose of the
-    /// instance's linear part, times the sign of its determinant, normalised
-    /// (in f64). Zero only for a degenerate `Ng`.
-    pub geometric_normal: Vec3,
-    /// The ray met the front of the world-space winding:
-    /// `dot(direction, geometric_normal) < 0`, as in [`Hit`](crate::Hit).
-    pub front_face: bool,
 }
 
 /// What a hit needs from an Embree instance, indexed by its `geomID` in the
@@ -213,7 +184,7 @@ impl EmbreeScene {
     /// [`Ray::is_valid`]) or `!(t_min <= t_max)` gives `None`; so does
     /// `t_min < 0`, which is outside Embree's contract (its segment must lie
     /// in `[0, ∞]`).
-    pub fn cast_ray(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<EmbreeHit> {
+    pub fn cast_ray(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<RayHit> {
         if !query_is_valid(ray, t_min, t_max) {
             return None;
         }
@@ -229,7 +200,7 @@ impl EmbreeScene {
         let record = self.instances.get(hit.instID[0] as usize)?;
         let ng = Vec3::new(hit.Ng_x, hit.Ng_y, hit.Ng_z).as_dvec3();
         let geometric_normal = (record.normal_matrix * ng).normalize_or_zero().as_vec3();
-        Some(EmbreeHit {
+        Some(RayHit {
             instance: record.id,
             model: record.model,
             triangle: hit.primID,
@@ -248,25 +219,7 @@ impl EmbreeScene {
     /// with Embree's answer, so the bench can compare like with like.
     /// `scene` must be the one this was built from.
     pub fn cast_ray_hit(&self, scene: &Scene, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
-        let h = self.cast_ray(ray, t_min, t_max)?;
-        let inst = scene.instance(h.instance)?;
-        let corners = scene
-            .model(inst.model)?
-            .mesh()
-            .triangle_positions(h.triangle as usize);
-        // `TriangleHit::front_face` is in the model's winding.
-        let hit = TriangleHit {
-            t: h.t,
-            u: h.u,
-            v: h.v,
-            front_face: h.front_face != inst.is_mirrored(),
-        };
-        let mh = ModelHit {
-            triangle: h.triangle,
-            corners,
-            hit,
-        };
-        Some(scene.make_hit(h.instance.0, inst, mh))
+        scene.complete_hit(&self.cast_ray(ray, t_min, t_max)?)
     }
 
     /// `true` when anything is hit in `[t_min, t_max]` (`rtcOccluded1`).

@@ -1,11 +1,12 @@
 //! The full surface record of a pick, built once for the winning hit.
 
-use glam::{DAffine3, Mat3, Vec2, Vec3};
+use glam::{DAffine3, DVec3, Mat3, Vec2, Vec3};
 
 use crate::model::ModelHit;
 use crate::normal_map::{perturb_normal_at, NormalMap};
 use crate::scene::{Instance, InstanceId, ModelId, Scene};
 use crate::tangent::{interpolated_tangent, orthonormal_frame, tangent_from_frame};
+use crate::triangle::TriangleHit;
 
 /// An orthonormal shading frame at a hit, in world space.
 ///
@@ -145,7 +146,88 @@ impl Hit {
     }
 }
 
+/// The closest hit as the traversal finds it, before the surface record:
+/// which triangle of which instance, where along the ray and which way the
+/// triangle faces, what Embree's `rtcIntersect1` answers. Enough to hover or
+/// highlight; [`Scene::complete_hit`] builds the full [`Hit`] from it later,
+/// the same record [`Scene::cast_ray`] returns.
+///
+/// Barycentrics and `t` as in [`Hit`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RayHit {
+    /// The instance hit.
+    pub instance: InstanceId,
+    /// Its model.
+    pub model: ModelId,
+    /// Index into the model mesh's own triangle list.
+    pub triangle: u32,
+    /// Ray parameter in units of the ray's direction.
+    pub t: f32,
+    /// Barycentric weight of `v1`.
+    pub u: f32,
+    /// Barycentric weight of `v2`.
+    pub v: f32,
+    /// Unit world normal of the triangle as wound in world space, as
+    /// [`Hit::geometric_normal`].
+    pub geometric_normal: Vec3,
+    /// The ray met the front of the world-space winding, as
+    /// [`Hit::front_face`].
+    pub front_face: bool,
+}
+
+/// The unit world normal of a triangle with model-space `corners` on `inst`:
+/// `cross(c1 − c0, c2 − c0)` through the inverse transpose, times the sign of
+/// the determinant (a mirror flips the winding). In f64: tiny triangles
+/// (edges of 1e-4) would underflow `|n|²` in f32. Zero for a degenerate one.
+fn world_geometric_normal(inst: &Instance, corners: [Vec3; 3]) -> Vec3 {
+    let local_ng = winding_normal(corners);
+    let normal_matrix = inst.local_from_world.matrix3.transpose().as_dmat3();
+    let det_sign = inst.world_from_local.matrix3.determinant().signum() as f64;
+    (normal_matrix * local_ng * det_sign)
+        .normalize_or_zero()
+        .as_vec3()
+}
+
 impl Scene {
+    /// The short record of a kernel hit on instance `index`.
+    pub(crate) fn ray_hit(&self, index: u32, inst: &Instance, mh: &ModelHit) -> RayHit {
+        RayHit {
+            instance: InstanceId(index),
+            model: inst.model,
+            triangle: mh.triangle,
+            t: mh.hit.t,
+            u: mh.hit.u,
+            v: mh.hit.v,
+            geometric_normal: world_geometric_normal(inst, mh.corners),
+            front_face: mh.hit.front_face != inst.is_mirrored(),
+        }
+    }
+
+    /// The full record of `hit` (world point, UV, tangent frame): for a hit
+    /// of [`Scene::cast_ray_bare`], the same [`Hit`] that [`Scene::cast_ray`]
+    /// returns for the ray. `None` if the instance has since been removed or
+    /// the triangle is not in its model's mesh; a moved instance gives the
+    /// record on its current transform.
+    pub fn complete_hit(&self, hit: &RayHit) -> Option<Hit> {
+        let inst = self.instance(hit.instance)?;
+        let mesh = self.models[inst.model.0 as usize].mesh();
+        if hit.triangle as usize >= mesh.triangles().len() {
+            return None;
+        }
+        let mh = ModelHit {
+            triangle: hit.triangle,
+            corners: mesh.triangle_positions(hit.triangle as usize),
+            // The kernel's `front_face` is in the model's winding.
+            hit: TriangleHit {
+                t: hit.t,
+                u: hit.u,
+                v: hit.v,
+                front_face: hit.front_face != inst.is_mirrored(),
+            },
+        };
+        Some(self.make_hit(hit.instance.0, inst, mh))
+    }
+
     /// Builds the full record for a kernel hit on instance `index`.
     pub(crate) fn make_hit(&self, index: u32, inst: &Instance, mh: ModelHit) -> Hit {
         let model = &self.models[inst.model.0 as usize];
@@ -158,15 +240,7 @@ impl Scene {
         };
         let corners = mh.corners;
         let local_point = mix3(corners);
-        let m = inst.world_from_local.matrix3;
-        let normal_matrix = inst.local_from_world.matrix3.transpose();
-        let det_sign = m.determinant().signum();
-        let local_ng = (corners[1] - corners[0])
-            .as_dvec3()
-            .cross((corners[2] - corners[0]).as_dvec3());
-        // In f64: tiny triangles (edges of 1e-4) would underflow |n|² in f32.
-        let world_ng = normal_matrix.as_dmat3() * local_ng * det_sign as f64;
-        let geometric_normal = world_ng.normalize_or_zero().as_vec3();
+        let brief = self.ray_hit(index, inst, &mh);
         let uv = mesh.uvs().map(|uvs| {
             let [a, b, c] = tri.map(|i| uvs[i]);
             a * w[0] as f32 + b * w[1] as f32 + c * w[2] as f32
@@ -176,7 +250,7 @@ impl Scene {
                 .normals()
                 .map(|ns| mix3(tri.map(|i| ns[i])))
                 .filter(|n| n.length_squared() > 0.0)
-                .unwrap_or(local_ng.normalize_or_zero().as_vec3());
+                .unwrap_or_else(|| winding_normal(corners).normalize_or_zero().as_vec3());
             let t4 = interpolated_tangent(
                 corners,
                 mesh.uvs().map(|uvs| tri.map(|i| uvs[i])),
@@ -184,24 +258,36 @@ impl Scene {
                 local_n,
                 w.map(|x| x as f32),
             );
-            TangentFrame::moved(Mat3::from(m), local_n, t4.truncate(), t4.w)
+            TangentFrame::moved(
+                Mat3::from(inst.world_from_local.matrix3),
+                local_n,
+                t4.truncate(),
+                t4.w,
+            )
         });
-        let world_point = inst.world_from_local.transform_point3(local_point);
         Hit {
-            instance: InstanceId(index),
-            model: inst.model,
-            triangle: mh.triangle,
-            t: mh.hit.t,
+            instance: brief.instance,
+            model: brief.model,
+            triangle: brief.triangle,
+            t: brief.t,
             u,
             v,
-            point: world_point,
+            point: inst.world_from_local.transform_point3(local_point),
             local_point,
-            geometric_normal,
-            front_face: mh.hit.front_face == (det_sign > 0.0),
+            geometric_normal: brief.geometric_normal,
+            front_face: brief.front_face,
             uv,
             frame,
         }
     }
+}
+
+/// `cross(c1 − c0, c2 − c0)` in f64: the (unnormalised) normal of a
+/// triangle's winding, in the corners' space.
+fn winding_normal(corners: [Vec3; 3]) -> DVec3 {
+    (corners[1] - corners[0])
+        .as_dvec3()
+        .cross((corners[2] - corners[0]).as_dvec3())
 }
 
 #[cfg(test)]

@@ -63,7 +63,7 @@ pub use camera::{Camera, CameraError, Projection};
 pub use default_scene::{default_scene, teapot_mesh, DEFAULT_TEAPOT_SUBDIVISIONS};
 #[cfg(feature = "embree")]
 pub use embree::EmbreeScene;
-pub use hit::{Hit, TangentFrame};
+pub use hit::{Hit, RayHit, TangentFrame};
 pub use load::{
     load_scene, load_scene_from_bytes, Format, LoadError, LoadOptions, LoadTimings, LoadedScene,
 };

@@ -5,7 +5,7 @@ use std::ops::ControlFlow;
 use glam::{Vec3, Vec3A};
 
 use crate::bvh::BoxRay;
-use crate::hit::Hit;
+use crate::hit::{Hit, RayHit};
 use crate::model::{LocalRay, ModelHit};
 use crate::scene::{Instance, InstanceId, Scene};
 use crate::triangle::{RayLanes, ShearedLanes, ShearedRay};
@@ -131,8 +131,33 @@ impl Scene {
         settings: &RayCastSettings,
         filter: impl Fn(InstanceId) -> bool,
     ) -> Option<Hit> {
+        let (index, mh) = self.closest(ray, settings, &filter)?;
+        Some(self.hit_record(index, mh))
+    }
+
+    /// The closest hit as [`Scene::cast_ray`] finds it, without building
+    /// the surface record (world point, UV, tangent frame): what hovering
+    /// and highlighting need, and the like-for-like comparison with
+    /// Embree's `rtcIntersect1`. [`Scene::complete_hit`] turns it into the
+    /// same [`Hit`] that `cast_ray` returns.
+    pub fn cast_ray_bare(&self, ray: &Ray, settings: &RayCastSettings) -> Option<RayHit> {
+        let (index, mh) = self.closest(ray, settings, &all_instances)?;
+        let inst = self.instances[index as usize]
+            .as_ref()
+            .expect("hit on a live instance");
+        Some(self.ray_hit(index, inst, &mh))
+    }
+
+    /// The closest kernel hit and its instance index. Equal `t` is broken
+    /// by the smaller (instance, triangle).
+    fn closest(
+        &self,
+        ray: &Ray,
+        settings: &RayCastSettings,
+        filter: &impl Fn(InstanceId) -> bool,
+    ) -> Option<(u32, ModelHit)> {
         let mut best: Option<(u32, ModelHit)> = None;
-        let _ = self.for_each_hit(ray, settings, &filter, |index, mh, t_max| {
+        let _ = self.for_each_hit(ray, settings, filter, |index, mh, t_max| {
             let better = match &best {
                 None => true,
                 Some((bi, b)) => {
@@ -146,7 +171,7 @@ impl Scene {
             }
             ControlFlow::Continue(())
         });
-        best.map(|(index, mh)| self.hit_record(index, mh))
+        best
     }
 
     /// The closest hit of every ray, in order: a batch (marquee selection,

@@ -258,3 +258,52 @@ fn refused_edits_leave_the_scene_unchanged() {
         .expect("invertible");
     assert_eq!(fresh, InstanceId(6));
 }
+
+/// A bare hit kept across edits (hovered, then clicked later): completing it
+/// after its instance is removed gives `None`, never a record of a dead
+/// instance or a panic; after a move it gives the record on the new
+/// transform (what `cast_ray` returns there for the moved ray); a forged
+/// triangle index out of range gives `None`.
+#[test]
+fn bare_hits_complete_on_the_scene_as_it_is_now() {
+    let mut rng = Rng(11);
+    let mut scene = Scene::new();
+    let m = scene.add_model(Model::new(icosphere(2, 1.0, Vec3::ZERO)));
+    let a = scene
+        .add_instance(m, Affine3A::IDENTITY)
+        .expect("invertible");
+    let b = scene
+        .add_instance(m, Affine3A::from_translation(Vec3::X * 5.0))
+        .expect("invertible");
+    let settings = RayCastSettings::default();
+    let mut checked = 0;
+    for _ in 0..200 {
+        let ray = ray_near(&mut rng, &scene);
+        let Some(bare) = scene.cast_ray_bare(&ray, &settings) else {
+            continue;
+        };
+        checked += 1;
+        assert_eq!(scene.complete_hit(&bare), scene.cast_ray(&ray, &settings));
+        let forged = raypick::RayHit {
+            triangle: 1 << 30,
+            ..bare
+        };
+        assert_eq!(scene.complete_hit(&forged), None);
+    }
+    assert!(checked > 100, "{checked} of 200 rays hit");
+    // Move `b` by a translation and the ray with it (exact in f32: the
+    // model-space ray is bit for bit the same), so the kept hit is the moved
+    // ray's hit and its record must be the one on the new transform.
+    let ray = Ray::new(Vec3::new(5.0, 0.25, 9.0), Vec3::new(0.0, 0.0, -1.0));
+    let bare = scene.cast_ray_bare(&ray, &settings).expect("hits b");
+    assert_eq!(bare.instance, b);
+    let shift = Vec3::new(0.0, 2.0, 0.0);
+    scene
+        .set_transform(b, Affine3A::from_translation(Vec3::X * 5.0 + shift))
+        .expect("invertible");
+    let moved = Ray::new(ray.origin + shift, ray.direction);
+    assert_eq!(scene.complete_hit(&bare), scene.cast_ray(&moved, &settings));
+    scene.remove_instance(b).expect("live");
+    assert_eq!(scene.complete_hit(&bare), None);
+    assert!(scene.instance(a).is_some());
+}

@@ -174,6 +174,25 @@ fn check_ray(
             ));
         }
     }
+    // The bare query finds the same hit, and completing it gives the very
+    // record `cast_ray` built (bit for bit: the same code on the same corners).
+    let bare = scene.cast_ray_bare(ray, &settings);
+    let same_brief = match (&bare, &hit) {
+        (None, None) => true,
+        (Some(b), Some(h)) => {
+            (b.instance, b.model, b.triangle, b.t, b.u, b.v)
+                == (h.instance, h.model, h.triangle, h.t, h.u, h.v)
+                && b.geometric_normal == h.geometric_normal
+                && b.front_face == h.front_face
+        }
+        _ => false,
+    };
+    let completed = bare.as_ref().and_then(|b| scene.complete_hit(b));
+    if !same_brief || completed != hit {
+        return Err(format!(
+            "cast_ray_bare {bare:?} completes to {completed:?}, cast_ray {hit:?}"
+        ));
+    }
     let all = scene.cast_ray_all(ray, &settings);
     oracle
         .check_all(ray, &all, &expected)

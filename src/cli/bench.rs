@@ -105,6 +105,19 @@ fn methods(w: &Workload) -> Vec<Method<'_>> {
         bytes_per_triangle: bytes,
         brute_force: false,
     };
+    // The same closest hit without the surface record: like with Embree's
+    // bare answer.
+    let bare = Method {
+        name: "raypick-bare",
+        pick: Box::new(move |r: &Ray| {
+            w.scene
+                .cast_ray_bare(r, &RayCastSettings::default())
+                .is_some()
+        }),
+        build_ms,
+        bytes_per_triangle: bytes,
+        brute_force: false,
+    };
     let view = |name, flavour| Method {
         name,
         pick: Box::new(move |r: &Ray| pick_view_space(&w.scene, &w.camera, r, flavour).is_some()),
@@ -116,6 +129,7 @@ fn methods(w: &Workload) -> Vec<Method<'_>> {
     let mut methods = vec![
         engine("raypick-mt", Kernel::MollerTrumbore),
         engine("raypick-watertight", Kernel::Watertight),
+        bare,
         view("view-naive", ViewSpaceFlavour::Naive),
         view("view-relative", ViewSpaceFlavour::CameraRelative),
     ];
@@ -267,7 +281,7 @@ fn render_table(rows: &[Row], throughput: &[(usize, usize, (f64, f64, usize))]) 
             }
         );
     }
-    s += "\n| instances | triangles/model | instanced triangles | speedup over view-relative | speedup over view-naive | raypick-watertight / embree | raypick-watertight / embree-hit |\n|---:|---:|---:|---:|---:|---:|---:|\n";
+    s += "\n| instances | triangles/model | instanced triangles | speedup over view-relative | speedup over view-naive | raypick-bare / embree | raypick-watertight / embree-hit |\n|---:|---:|---:|---:|---:|---:|---:|\n";
     let mut rungs: Vec<(usize, usize)> = rows.iter().map(|r| (r.instances, r.triangles)).collect();
     rungs.dedup();
     for (i, t) in rungs {
@@ -286,7 +300,7 @@ fn render_table(rows: &[Row], throughput: &[(usize, usize, (f64, f64, usize))]) 
             i * t,
             ratio(median("view-relative"), base),
             ratio(median("view-naive"), base),
-            ratio(base, median("embree")),
+            ratio(median("raypick-bare"), median("embree")),
             ratio(base, median("embree-hit"))
         );
     }
