@@ -181,9 +181,8 @@ pub struct RayHit {
 /// (edges of 1e-4) would underflow `|n|²` in f32. Zero for a degenerate one.
 fn world_geometric_normal(inst: &Instance, corners: [Vec3; 3]) -> Vec3 {
     let local_ng = winding_normal(corners);
-    let normal_matrix = inst.local_from_world.matrix3.transpose().as_dmat3();
-    let det_sign = inst.world_from_local.matrix3.determinant().signum() as f64;
-    (normal_matrix * local_ng * det_sign)
+    let det_sign = if inst.is_mirrored() { -1.0 } else { 1.0 };
+    (inst.normal_matrix.as_dmat3() * local_ng * det_sign)
         .normalize_or_zero()
         .as_vec3()
 }

@@ -5,7 +5,7 @@ use std::collections::HashMap;
 use std::sync::OnceLock;
 use std::time::Duration;
 
-use glam::Affine3A;
+use glam::{Affine3A, Mat3A};
 use obvhs::{bvh2::builder::build_bvh2, bvh2::Bvh2, BvhBuildParams};
 use thiserror::Error;
 
@@ -71,19 +71,55 @@ pub struct Instance {
     pub world_from_local: Affine3A,
     /// The cached inverse of `world_from_local`.
     pub local_from_world: Affine3A,
+    /// The cached normal matrix `(L⁻¹)ᵀ` of the linear part `L`: takes a
+    /// model-space normal to a (not unit) world normal of the same surface.
+    /// Multiply by the sign of `det L` for the world winding's side
+    /// ([`Instance::is_mirrored`]).
+    pub normal_matrix: Mat3A,
     /// Only rays whose settings' mask shares a bit with this are tested.
     pub mask: u32,
     /// Where the instance came from.
     pub source: Source,
     /// World-space bounding sphere (the model's, transformed and padded).
     pub(crate) world_sphere: BoundingSphere,
+    /// `det L < 0`, cached with the transform.
+    mirrored: bool,
 }
 
 impl Instance {
     /// `true` when the transform mirrors (negative determinant): winding and
     /// tangent handedness flip in world space.
     pub fn is_mirrored(&self) -> bool {
-        self.world_from_local.matrix3.determinant() < 0.0
+        self.mirrored
+    }
+
+    /// An instance of `model` (whose id is `id`) with everything cached
+    /// from its transform; a non-finite or singular transform is refused.
+    fn new(
+        id: ModelId,
+        world_from_local: Affine3A,
+        mask: u32,
+        source: Source,
+        model: &Model,
+    ) -> Result<Self, SceneError> {
+        if !world_from_local.is_finite() {
+            return Err(SceneError::NonFiniteTransform);
+        }
+        let det = world_from_local.matrix3.determinant();
+        let local_from_world = world_from_local.inverse();
+        if det == 0.0 || !local_from_world.is_finite() {
+            return Err(SceneError::SingularTransform(det));
+        }
+        Ok(Self {
+            model: id,
+            world_from_local,
+            local_from_world,
+            normal_matrix: local_from_world.matrix3.transpose(),
+            mask,
+            source,
+            world_sphere: model.bounding_sphere().transformed(&world_from_local),
+            mirrored: det < 0.0,
+        })
     }
 }
 
@@ -261,19 +297,6 @@ fn world_box(inst: &Instance, models: &[Model]) -> Aabb {
         .transformed(&inst.world_from_local)
 }
 
-/// Checks a transform and returns its inverse.
-fn invert(world_from_local: &Affine3A) -> Result<Affine3A, SceneError> {
-    if !world_from_local.is_finite() {
-        return Err(SceneError::NonFiniteTransform);
-    }
-    let det = world_from_local.matrix3.determinant();
-    let inverse = world_from_local.inverse();
-    if det == 0.0 || !inverse.is_finite() {
-        return Err(SceneError::SingularTransform(det));
-    }
-    Ok(inverse)
-}
-
 impl Scene {
     /// An empty scene.
     pub fn new() -> Self {
@@ -308,16 +331,8 @@ impl Scene {
             .models
             .get(model.0 as usize)
             .ok_or(SceneError::UnknownModel(model))?;
-        let local_from_world = invert(&world_from_local)?;
-        let world_sphere = m.bounding_sphere().transformed(&world_from_local);
-        self.instances.push(Some(Instance {
-            model,
-            world_from_local,
-            local_from_world,
-            mask,
-            source,
-            world_sphere,
-        }));
+        let instance = Instance::new(model, world_from_local, mask, source, m)?;
+        self.instances.push(Some(instance));
         self.top.take();
         Ok(InstanceId(self.instances.len() as u32 - 1))
     }
@@ -328,16 +343,14 @@ impl Scene {
         id: InstanceId,
         world_from_local: Affine3A,
     ) -> Result<(), SceneError> {
-        let local_from_world = invert(&world_from_local)?;
         let inst = self
             .instances
             .get_mut(id.0 as usize)
             .and_then(Option::as_mut)
             .ok_or(SceneError::UnknownInstance(id))?;
         let model = &self.models[inst.model.0 as usize];
-        inst.world_from_local = world_from_local;
-        inst.local_from_world = local_from_world;
-        inst.world_sphere = model.bounding_sphere().transformed(&world_from_local);
+        // All or nothing: on an error the instance is left as it was.
+        *inst = Instance::new(inst.model, world_from_local, inst.mask, inst.source, model)?;
         let b = model.aabb().transformed(&world_from_local);
         let live = self.instances.len();
         if let Some(top) = self.top.get_mut() {
@@ -452,6 +465,46 @@ mod tests {
         assert!(top.bvh.max_depth <= 96, "{} PLOC passes", top.bvh.max_depth);
         let depth = bvh::depth(&top.bvh);
         assert!(depth <= 96, "depth {depth}");
+    }
+
+    /// What an instance caches from its transform, after every move, judged
+    /// by properties rather than formulas: the normal matrix keeps normals
+    /// perpendicular to transformed tangent directions, and `is_mirrored`
+    /// is the orientation of the transformed axes (triple product in f64).
+    #[test]
+    fn cached_normal_matrix_and_mirror_follow_every_move() {
+        let mesh = Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
+        let mut scene = Scene::new();
+        let m = scene.add_model(Model::new(mesh));
+        let id = scene.add_instance(m, Affine3A::IDENTITY).unwrap();
+        let mut rng = crate::rng::SplitMix64::new(3);
+        let mut v = || Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0 - 1.0;
+        let mut mirrored_seen = [false; 2];
+        for k in 0..500 {
+            let (a, b, c) = (v(), v(), v());
+            if a.cross(b).dot(c).abs() < 0.05 {
+                continue; // too close to singular to judge in f32
+            }
+            scene
+                .set_transform(
+                    id,
+                    Affine3A::from_cols(a.into(), b.into(), c.into(), v().into()),
+                )
+                .unwrap();
+            let inst = scene.instance(id).unwrap();
+            let det = a.as_dvec3().cross(b.as_dvec3()).dot(c.as_dvec3());
+            assert_eq!(inst.is_mirrored(), det < 0.0, "move {k}");
+            mirrored_seen[inst.is_mirrored() as usize] = true;
+            let n = v().normalize();
+            let t = n.any_orthonormal_vector();
+            let (wn, wt) = (
+                inst.normal_matrix * n,
+                inst.world_from_local.transform_vector3(t),
+            );
+            let cos = wn.dot(wt) / (wn.length() * wt.length());
+            assert!(cos.abs() < 1e-4, "move {k}: cos {cos}");
+        }
+        assert_eq!(mirrored_seen, [true, true]);
     }
 
     /// Refits change the BVH2's boxes in place and copy each into the lane
