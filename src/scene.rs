@@ -2,6 +2,7 @@
 //! instances' world bounds.
 
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
 use std::time::Duration;
 
@@ -141,7 +142,8 @@ pub struct Scene {
 /// many identical boxes (FACTS.md trap 3: depth n, quadratic build, stack
 /// overflow), so duplicates placed in the same spot share one leaf entry.
 pub(crate) struct TopLevel {
-    /// obvhs's tree, kept for refits (its nodes and parents).
+    /// obvhs's tree, kept for refits and insertions (obvhs keeps its
+    /// `parents` and `primitives_to_nodes` valid through both).
     bvh: Bvh2,
     /// Its 4-wide collapse, which queries walk (FACTS: one 4-wide node test
     /// does the work of about three BVH2 visits, and the chain of dependent
@@ -155,27 +157,35 @@ pub(crate) struct TopLevel {
     /// fewer per leaf than through `primitive_indices` and a group table
     /// (10^5 instances: 1,158 → 1,015 ns per pick, medians of 7 runs).
     members: Vec<u32>,
+    /// The instances of group `g`: `group_list[group_start[g]..group_start[g + 1]]`.
+    group_start: Vec<u32>,
+    group_list: Vec<u32>,
     group_box: Vec<Aabb>,
     group_of: Vec<u32>,
-    leaf_of_group: Vec<u32>,
-    parents: Vec<u32>,
     moves: usize,
+    insertions: usize,
+    /// Set by every query, cleared by every insertion: an addition to a tree
+    /// nobody has queried since the last one is a bulk load, which a rebuild
+    /// serves better than one O(n) re-collapse per instance.
+    queried: AtomicBool,
 }
 
 const NO_GROUP: u32 = u32::MAX;
 
-/// The top level's build: obvhs's medium preset with one group per leaf.
-/// Every instance a ray's leaf holds costs an f64 sphere test and a local
-/// ray, so small leaves pay; measured by callgrind against `very_fast`
-/// (up to 8 per leaf): 1e5 instances 8,794 → 6,202 instructions per pick,
-/// 100 instances 5,203 → 4,602; build of 1e5 instances 62 → 86 ms
-/// (`very_slow` reached 5,832 but took 590 ms, too slow for edits). With
-/// the 4-wide walk, more reinsertion (`reinsertion_batch_ratio` 0.5, no
-/// post-collapse pass) took picks at 1e5 instances from ~1,066 to ~960 ns
-/// (medians of 5 runs) but the build from 95 to 190 ms: not taken, an
-/// addition to a large scene already costs a rebuild on the next query.
+/// The top level's build: obvhs's medium preset with one group per leaf
+/// and more reinsertion. Every instance a ray's leaf holds costs an f64
+/// sphere test and a local ray, so small leaves pay; measured by callgrind
+/// against `very_fast` (up to 8 per leaf): 1e5 instances 8,794 → 6,202
+/// instructions per pick, 100 instances 5,203 → 4,602. Reinsertion of half
+/// the nodes (instead of 5 %, no post-collapse pass) took picks at 1e5
+/// instances from 1,143 to 1,007 ns (medians of 9 interleaved runs) and the
+/// build from 85 to 211 ms; additions to a built tree are inserted rather
+/// than rebuilt ([`TopLevel::insert`]), so the build is paid at load and
+/// after many edits, not per added object. (`very_slow` took 590 ms.)
 const TOP_LEVEL_BUILD: BvhBuildParams = BvhBuildParams {
     max_prims_per_leaf: 1,
+    reinsertion_batch_ratio: 0.5,
+    post_collapse_reinsertion_batch_ratio_multiplier: 0.0,
     ..BvhBuildParams::medium_build()
 };
 
@@ -192,20 +202,33 @@ impl TopLevel {
     fn build(instances: &[Option<Instance>], models: &[Model]) -> Self {
         // One hash look-up per instance; everything after indexes by group.
         let mut group_index: HashMap<[u32; 6], u32> = HashMap::new();
-        let mut group_members: Vec<Vec<u32>> = Vec::new();
         let mut group_box = Vec::new();
         let mut group_of = vec![NO_GROUP; instances.len()];
+        let mut group_size: Vec<u32> = Vec::new();
         for (i, inst) in instances.iter().enumerate() {
             let Some(inst) = inst else { continue };
             let b = world_box(inst, models);
             let key = [b.min.x, b.min.y, b.min.z, b.max.x, b.max.y, b.max.z].map(f32::to_bits);
             let g = *group_index.entry(key).or_insert_with(|| {
                 group_box.push(b);
-                group_members.push(Vec::new());
+                group_size.push(0);
                 group_box.len() as u32 - 1
             });
-            group_members[g as usize].push(i as u32);
+            group_size[g as usize] += 1;
             group_of[i] = g;
+        }
+        // Instances sorted by group (a counting sort), in id order within one.
+        let mut group_start = vec![0];
+        for size in &group_size {
+            group_start.push(group_start.last().unwrap() + size);
+        }
+        let mut next = group_start.clone();
+        let mut group_list = vec![0; *group_start.last().unwrap() as usize];
+        for (i, &g) in group_of.iter().enumerate() {
+            if g != NO_GROUP {
+                group_list[next[g as usize] as usize] = i as u32;
+                next[g as usize] += 1;
+            }
         }
         // Grown by distinct amounts so that PLOC's merge costs cannot tie
         // (a regular row of equal objects, near-duplicates): see `tie_broken`.
@@ -219,38 +242,44 @@ impl TopLevel {
         } else {
             build_bvh2(&boxes, TOP_LEVEL_BUILD, &mut Duration::default())
         };
-        let mut parents = Vec::new();
-        Bvh2::compute_parents(&bvh.nodes, &mut parents);
+        let mut top = Self {
+            bvh,
+            bvh4: Bvh4::default(),
+            lane_of: Vec::new(),
+            members: Vec::new(),
+            group_start,
+            group_list,
+            group_box,
+            group_of,
+            moves: 0,
+            insertions: 0,
+            queried: AtomicBool::new(false),
+        };
+        top.collapse();
+        top
+    }
+
+    /// Everything queries read, from the BVH2 and the groups: the 4-wide
+    /// tree, the lanes of the BVH2's nodes, and the members in leaf order.
+    /// O(n), a few per cent of a build.
+    fn collapse(&mut self) {
+        self.bvh.init_parents_if_uninit();
+        self.bvh.init_primitives_to_nodes_if_uninit();
         let mut slot_start = vec![0];
-        let mut members = Vec::new();
-        for &g in &bvh.primitive_indices {
-            members.extend(&group_members[g as usize]);
-            slot_start.push(members.len() as u32);
+        self.members.clear();
+        for &g in &self.bvh.primitive_indices {
+            let g = g as usize;
+            let range = self.group_start[g] as usize..self.group_start[g + 1] as usize;
+            self.members.extend(&self.group_list[range]);
+            slot_start.push(self.members.len() as u32);
         }
-        let mut leaf_of_group = vec![0; group_box.len()];
-        for (n, node) in bvh.nodes.iter().enumerate() {
-            if node.is_leaf() {
-                for slot in node.first_index..node.first_index + node.prim_count {
-                    leaf_of_group[bvh.primitive_indices[slot as usize] as usize] = n as u32;
-                }
-            }
-        }
-        let (mut bvh4, lane_of) = Bvh4::collapse_with_lanes(&bvh);
+        let (mut bvh4, lane_of) = Bvh4::collapse_with_lanes(&self.bvh);
         bvh4.remap_leaves(|first, count| {
             let start = slot_start[first as usize];
             (start, slot_start[(first + count) as usize] - start)
         });
-        Self {
-            bvh,
-            bvh4,
-            lane_of,
-            members,
-            group_box,
-            group_of,
-            leaf_of_group,
-            parents,
-            moves: 0,
-        }
+        self.bvh4 = bvh4;
+        self.lane_of = lane_of;
     }
 
     /// The instances of a leaf of `bvh4`, from its range `(first, count)`.
@@ -258,18 +287,54 @@ impl TopLevel {
         &self.members[first as usize..(first + count) as usize]
     }
 
+    /// Notes that a query is using this tree (see `queried`).
+    fn mark_queried(&self) {
+        if !self.queried.load(Ordering::Relaxed) {
+            self.queried.store(true, Ordering::Relaxed);
+        }
+    }
+
+    /// Adds `instance` with world box `b` as a group of its own: obvhs's
+    /// insertion (a greedy search for the best sibling, with rotations),
+    /// then [`TopLevel::collapse`]. Returns `false`, changing nothing, when
+    /// a rebuild serves better: an empty tree, a bulk load (no query since
+    /// the last insertion), or more insertions than the tree's quality
+    /// lasts (the same budget as moves).
+    fn insert(&mut self, instance: usize, b: Aabb) -> bool {
+        let groups = self.group_box.len();
+        if groups == 0 || !*self.queried.get_mut() || self.insertions + self.moves > 64 + groups / 4
+        {
+            return false;
+        }
+        let g = groups as u32;
+        self.group_box.push(b);
+        self.group_list.push(instance as u32);
+        self.group_start.push(self.group_list.len() as u32);
+        if self.group_of.len() <= instance {
+            self.group_of.resize(instance + 1, NO_GROUP);
+        }
+        self.group_of[instance] = g;
+        self.bvh
+            .insert_primitive(bvh::tie_broken(to_obvhs(b), groups), g);
+        self.collapse();
+        self.insertions += 1;
+        *self.queried.get_mut() = false;
+        true
+    }
+
     /// Grows the group box of `instance` to hold `b` and refits the path to
-    /// the root. Returns `false` when the instance is not in this tree.
+    /// the root. Returns `false` when the instance is not in this tree or
+    /// the tree has had as many edits as its quality lasts.
     fn grow(&mut self, instance: usize, b: Aabb) -> bool {
         let Some(&g) = self.group_of.get(instance) else {
             return false;
         };
-        if g == NO_GROUP {
+        if g == NO_GROUP || self.insertions + self.moves > 64 + self.group_box.len() / 4 {
             return false;
         }
         let g = g as usize;
         self.group_box[g] = self.group_box[g].union(b);
-        let mut node = self.leaf_of_group[g] as usize;
+        let mut node = self.bvh.primitives_to_nodes[g] as usize;
         let n = &self.bvh.nodes[node];
         let leaf_box = (n.first_index..n.first_index + n.prim_count)
             .map(|s| self.group_box[self.bvh.primitive_indices[s as usize] as usize])
@@ -278,7 +343,7 @@ impl TopLevel {
         self.bvh4
             .refit_lane(self.lane_of[node], self.bvh.nodes[node].aabb());
         while node != 0 {
-            node = self.parents[node] as usize;
+            node = self.bvh.parents[node] as usize;
             let first = self.bvh.nodes[node].first_index as usize;
             let u = self.bvh.nodes[first]
                 .aabb()
@@ -332,9 +397,15 @@ impl Scene {
             .get(model.0 as usize)
             .ok_or(SceneError::UnknownModel(model))?;
         let instance = Instance::new(model, world_from_local, mask, source, m)?;
+        let b = world_box(&instance, &self.models);
         self.instances.push(Some(instance));
-        self.top.take();
-        Ok(InstanceId(self.instances.len() as u32 - 1))
+        let index = self.instances.len() - 1;
+        if let Some(top) = self.top.get_mut() {
+            if !top.insert(index, b) {
+                self.top.take();
+            }
+        }
+        Ok(InstanceId(index as u32))
     }
 
     /// Moves an instance. The next query sees the new transform.
@@ -352,11 +423,10 @@ impl Scene {
         // All or nothing: on an error the instance is left as it was.
         *inst = Instance::new(inst.model, world_from_local, inst.mask, inst.source, model)?;
         let b = model.aabb().transformed(&world_from_local);
-        let live = self.instances.len();
         if let Some(top) = self.top.get_mut() {
-            // Refit in place while the tree's quality lasts; after many moves
+            // Refit in place while the tree's quality lasts; after many edits
             // (grown boxes overlap) rebuild on the next query.
-            if !top.grow(id.0 as usize, b) || top.moves > 64 + live / 4 {
+            if !top.grow(id.0 as usize, b) {
                 self.top.take();
             }
         }
@@ -423,8 +493,11 @@ impl Scene {
     }
 
     pub(crate) fn top_level(&self) -> &TopLevel {
-        self.top
-            .get_or_init(|| TopLevel::build(&self.instances, &self.models))
+        let top = self
+            .top
+            .get_or_init(|| TopLevel::build(&self.instances, &self.models));
+        top.mark_queried();
+        top
     }
 
     /// Builds the top-level BVH now if an edit dropped it (queries do it on
@@ -465,6 +538,56 @@ mod tests {
         assert!(top.bvh.max_depth <= 96, "{} PLOC passes", top.bvh.max_depth);
         let depth = bvh::depth(&top.bvh);
         assert!(depth <= 96, "depth {depth}");
+    }
+
+    /// Additions to a queried tree are inserted, not rebuilt: after each,
+    /// the tree is still there, every live instance is in exactly one leaf,
+    /// and every lane holds the world boxes of the instances beneath it
+    /// (recomputed from the instances). Two additions with no query between
+    /// them (a bulk load) drop the tree for one rebuild instead.
+    #[test]
+    fn additions_to_a_queried_tree_are_inserted_and_bulk_loads_rebuild() {
+        let mesh = Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
+        let mut scene = Scene::new();
+        let m = scene.add_model(Model::new(mesh));
+        let mut rng = crate::rng::SplitMix64::new(5);
+        let mut random_place = |scale: f32| {
+            let p = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
+            Affine3A::from_translation(p * scale)
+        };
+        for _ in 0..300 {
+            scene.add_instance(m, random_place(100.0)).unwrap();
+        }
+        scene.commit();
+        for k in 0..100 {
+            scene.add_instance(m, random_place(130.0)).unwrap();
+            let top = scene.top.get().expect("inserted, not dropped");
+            let mut seen = top.members.clone();
+            seen.sort_unstable();
+            let live: Vec<u32> = (0..scene.instances.len() as u32).collect();
+            assert_eq!(seen, live, "after addition {k}");
+            let leaf_box = |first: u32, count: u32| {
+                let b = top
+                    .members(first, count)
+                    .iter()
+                    .map(|&i| {
+                        world_box(scene.instances[i as usize].as_ref().unwrap(), &scene.models)
+                    })
+                    .fold(Aabb::EMPTY, Aabb::union);
+                to_obvhs(b)
+            };
+            if let Err(e) = top.bvh4.check_holds_leaves(&leaf_box) {
+                panic!("after addition {k}: {e}");
+            }
+            scene.commit(); // a query between additions
+        }
+        scene.add_instance(m, random_place(100.0)).unwrap();
+        assert!(
+            scene.top.get().is_some(),
+            "the first of a burst is inserted"
+        );
+        scene.add_instance(m, random_place(100.0)).unwrap();
+        assert!(scene.top.get().is_none(), "a burst rebuilds once");
     }
 
     /// What an instance caches from its transform, after every move, judged
