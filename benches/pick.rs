@@ -34,6 +34,16 @@ fn pick(c: &mut Criterion) {
                 })
             });
         }
+        // The same pick without the surface record (`cast_ray_bare`).
+        let id = BenchmarkId::new("Bare", format!("{instances}x{triangles}"));
+        group.bench_with_input(id, &rays, |b, rays| {
+            let mut i = 0;
+            let settings = RayCastSettings::default();
+            b.iter(|| {
+                i = (i + 1) % rays.len();
+                scene.cast_ray_bare(&rays[i], &settings)
+            })
+        });
     }
     group.finish();
 }
