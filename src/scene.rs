@@ -520,6 +520,36 @@ mod tests {
     use crate::mesh::Mesh;
     use glam::Vec3;
 
+    /// A scene with one one-triangle model, and a seeded source of random
+    /// translations within a cube of the given size.
+    fn one_triangle_scene(seed: u64) -> (Scene, ModelId, impl FnMut(f32) -> Affine3A) {
+        let mesh = Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
+        let mut scene = Scene::new();
+        let m = scene.add_model(Model::new(mesh));
+        let mut rng = crate::rng::SplitMix64::new(seed);
+        let random_place = move |scale: f32| {
+            let p = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
+            Affine3A::from_translation(p * scale)
+        };
+        (scene, m, random_place)
+    }
+
+    /// The property traversal needs of the built top level: every lane of
+    /// the 4-wide tree holds the world boxes of the instances beneath it,
+    /// recomputed from the instances (not from either tree).
+    fn lanes_hold_their_instances(scene: &Scene) -> Result<(), String> {
+        let top = scene.top.get().ok_or("no top level")?;
+        let leaf_box = |first: u32, count: u32| {
+            let b = top
+                .members(first, count)
+                .iter()
+                .map(|&i| world_box(scene.instances[i as usize].as_ref().unwrap(), &scene.models))
+                .fold(Aabb::EMPTY, Aabb::union);
+            to_obvhs(b)
+        };
+        top.bvh4.check_holds_leaves(&leaf_box)
+    }
+
     #[test]
     fn a_regular_row_of_instances_builds_a_shallow_top_level() {
         // Regression: equal boxes in a row tie PLOC's merge costs; one pair
@@ -527,9 +557,7 @@ mod tests {
         // timing assertion: obvhs records the pass count in `max_depth`
         // (= max(96, passes + 1)); a balanced build of 2·10^4 boxes needs a
         // few dozen passes, the tie chain about 10^4.
-        let mesh = Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
-        let mut scene = Scene::new();
-        let m = scene.add_model(Model::new(mesh));
+        let (mut scene, m, _) = one_triangle_scene(0);
         for i in 0..20_000 {
             let xf = Affine3A::from_translation(Vec3::X * (3 * i) as f32);
             scene.add_instance(m, xf).unwrap();
@@ -547,14 +575,7 @@ mod tests {
     /// them (a bulk load) drop the tree for one rebuild instead.
     #[test]
     fn additions_to_a_queried_tree_are_inserted_and_bulk_loads_rebuild() {
-        let mesh = Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
-        let mut scene = Scene::new();
-        let m = scene.add_model(Model::new(mesh));
-        let mut rng = crate::rng::SplitMix64::new(5);
-        let mut random_place = |scale: f32| {
-            let p = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
-            Affine3A::from_translation(p * scale)
-        };
+        let (mut scene, m, mut random_place) = one_triangle_scene(5);
         for _ in 0..300 {
             scene.add_instance(m, random_place(100.0)).unwrap();
         }
@@ -566,17 +587,7 @@ mod tests {
             seen.sort_unstable();
             let live: Vec<u32> = (0..scene.instances.len() as u32).collect();
             assert_eq!(seen, live, "after addition {k}");
-            let leaf_box = |first: u32, count: u32| {
-                let b = top
-                    .members(first, count)
-                    .iter()
-                    .map(|&i| {
-                        world_box(scene.instances[i as usize].as_ref().unwrap(), &scene.models)
-                    })
-                    .fold(Aabb::EMPTY, Aabb::union);
-                to_obvhs(b)
-            };
-            if let Err(e) = top.bvh4.check_holds_leaves(&leaf_box) {
+            if let Err(e) = lanes_hold_their_instances(&scene) {
                 panic!("after addition {k}: {e}");
             }
             scene.commit(); // a query between additions
@@ -596,9 +607,7 @@ mod tests {
     /// is the orientation of the transformed axes (triple product in f64).
     #[test]
     fn cached_normal_matrix_and_mirror_follow_every_move() {
-        let mesh = Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
-        let mut scene = Scene::new();
-        let m = scene.add_model(Model::new(mesh));
+        let (mut scene, m, _) = one_triangle_scene(0);
         let id = scene.add_instance(m, Affine3A::IDENTITY).unwrap();
         let mut rng = crate::rng::SplitMix64::new(3);
         let mut v = || Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0 - 1.0;
@@ -636,31 +645,15 @@ mod tests {
     /// from the instances, not from either tree).
     #[test]
     fn refits_keep_every_lane_holding_its_instances() {
-        let mesh = Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
-        let mut scene = Scene::new();
-        let m = scene.add_model(Model::new(mesh));
-        let mut rng = crate::rng::SplitMix64::new(8);
-        let mut random_place = |scale: f32| {
-            let p = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
-            Affine3A::from_translation(p * scale)
-        };
+        let (mut scene, m, mut random_place) = one_triangle_scene(8);
         let ids: Vec<_> = (0..500)
             .map(|_| scene.add_instance(m, random_place(100.0)).unwrap())
             .collect();
         scene.commit();
         for (k, &id) in ids.iter().cycle().step_by(7).take(100).enumerate() {
             scene.set_transform(id, random_place(120.0)).unwrap();
-            let top = scene.top.get().expect("refitted in place, not dropped");
-            let leaf_box = |first: u32, count: u32| {
-                top.members(first, count)
-                    .iter()
-                    .map(|&i| {
-                        world_box(scene.instances[i as usize].as_ref().unwrap(), &scene.models)
-                    })
-                    .fold(Aabb::EMPTY, Aabb::union)
-            };
-            let leaf_box = |first, count| to_obvhs(leaf_box(first, count));
-            if let Err(e) = top.bvh4.check_holds_leaves(&leaf_box) {
+            assert!(scene.top.get().is_some(), "refitted in place, not dropped");
+            if let Err(e) = lanes_hold_their_instances(&scene) {
                 panic!("after move {k}: {e}");
             }
         }
