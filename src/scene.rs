@@ -7,7 +7,7 @@ use std::sync::OnceLock;
 use std::time::Duration;
 
 use glam::{Affine3A, Mat3A};
-use obvhs::{bvh2::builder::build_bvh2, bvh2::Bvh2, BvhBuildParams};
+use obvhs::{bvh2::builder::build_bvh2, bvh2::Bvh2, ploc::PlocSearchDistance, BvhBuildParams};
 use thiserror::Error;
 
 use crate::bounds::{Aabb, BoundingSphere};
@@ -172,19 +172,23 @@ pub(crate) struct TopLevel {
 
 const NO_GROUP: u32 = u32::MAX;
 
-/// The top level's build: obvhs's medium preset with one group per leaf
-/// and more reinsertion. Every instance a ray's leaf holds costs an f64
-/// sphere test and a local ray, so small leaves pay; measured by callgrind
-/// against `very_fast` (up to 8 per leaf): 1e5 instances 8,794 → 6,202
-/// instructions per pick, 100 instances 5,203 → 4,602. Reinsertion of half
-/// the nodes (instead of 5 %, no post-collapse pass) took picks at 1e5
-/// instances from 1,143 to 1,007 ns (medians of 9 interleaved runs) and the
-/// build from 85 to 211 ms; additions to a built tree are inserted rather
-/// than rebuilt ([`TopLevel::insert`]), so the build is paid at load and
-/// after many edits, not per added object. (`very_slow` took 590 ms.)
+/// The top level's build: obvhs's medium preset with one group per leaf,
+/// a wider PLOC search and much more reinsertion. Every instance a ray's
+/// leaf holds costs an f64 sphere test and a local ray, so small leaves
+/// pay; measured by callgrind against `very_fast` (up to 8 per leaf): 1e5
+/// instances 8,794 → 6,202 instructions per pick, 100 instances 5,203 →
+/// 4,602. Additions to a built tree are inserted rather than rebuilt
+/// ([`TopLevel::insert`]), so the build is paid at load and after many
+/// edits, not per added object, and buys quality: per pick at 1e5 instances
+/// (cachegrind, 2 MB L2), medium's 5 % reinsertion gave 3,923 instructions
+/// and 14.4 L2 misses, half the nodes 3,722 and 12.3, twice the nodes with
+/// the `High` search 3,485 and 8.7 (wall time −6 % warm, −3 % cold, 1e2
+/// instances unchanged), four times 3,422 and 7.3; the build of 1e5
+/// instances took 105, 225, 490 and 730 ms.
 const TOP_LEVEL_BUILD: BvhBuildParams = BvhBuildParams {
     max_prims_per_leaf: 1,
-    reinsertion_batch_ratio: 0.5,
+    reinsertion_batch_ratio: 2.0,
+    ploc_search_distance: PlocSearchDistance::High,
     post_collapse_reinsertion_batch_ratio_multiplier: 0.0,
     ..BvhBuildParams::medium_build()
 };
