@@ -605,6 +605,29 @@ mod tests {
         assert!(scene.top.get().is_none(), "a burst rebuilds once");
     }
 
+    /// Insertion into the smallest trees (a root that is itself a leaf, then
+    /// two and three leaves), each followed by picks that must find every
+    /// instance at its own place: the edge cases of obvhs's insertion.
+    #[test]
+    fn insertions_into_one_leaf_trees_keep_every_instance_pickable() {
+        let (mut scene, m, _) = one_triangle_scene(0);
+        let place = |k: usize| Affine3A::from_translation(Vec3::X * (3 * k) as f32);
+        scene.add_instance(m, place(0)).unwrap();
+        for k in 1..6 {
+            scene.commit();
+            let id = scene.add_instance(m, place(k)).unwrap();
+            assert!(scene.top.get().is_some(), "addition {k} was inserted");
+            lanes_hold_their_instances(&scene).unwrap();
+            for j in 0..=k {
+                let o = Vec3::new((3 * j) as f32 + 0.25, 0.25, 5.0);
+                let ray = crate::query::Ray::new(o, -Vec3::Z);
+                let hit = scene.cast_ray(&ray, &Default::default());
+                assert_eq!(hit.map(|h| h.instance.0), Some(j as u32), "k {k} j {j}");
+            }
+            assert_eq!(id.0, k as u32);
+        }
+    }
+
     /// What an instance caches from its transform, after every move, judged
     /// by properties rather than formulas: the normal matrix keeps normals
     /// perpendicular to transformed tangent directions, and `is_mirrored`
