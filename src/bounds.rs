@@ -139,8 +139,16 @@ impl BoundingSphere {
     /// from the centre to the line, which does not cancel catastrophically
     /// when the sphere is far away.
     pub fn intersects_ray(&self, origin: Vec3A, direction: Vec3A, t_min: f32, t_max: f32) -> bool {
-        // f64 throughout: this runs once per candidate instance, not per
-        // triangle, and f64 makes the far-from-origin case exact enough.
+        // Most candidates a pick reaches are hit squarely: the same test in
+        // f32 accepts them without the f64 one. Only its accepts are used,
+        // and a wrong accept costs a model traversal, never a pick.
+        self.clearly_intersects_f32(origin, direction, t_min, t_max)
+            || self.intersects_ray_f64(origin, direction, t_min, t_max)
+    }
+
+    /// The verdict that may reject, in f64, exact enough far from the
+    /// origin.
+    fn intersects_ray_f64(&self, origin: Vec3A, direction: Vec3A, t_min: f32, t_max: f32) -> bool {
         let o = DVec3::from(Vec3::from(origin));
         let d = DVec3::from(Vec3::from(direction));
         let f = o - self.center.as_dvec3();
@@ -170,6 +178,22 @@ impl BoundingSphere {
         // Slack of 1e-9 relative in t: conservative against the rounding above.
         let slack = 1e-9 * (t0.abs().max(t1.abs()) + 1.0);
         t1 + slack >= t_min as f64 && t0 - slack <= t_max as f64
+    }
+
+    /// The ray passes within `0.87·r` of the centre (`r² − |closest|² > r²/4`)
+    /// along a chord that overlaps `[t_min, t_max]`, by the stable form in
+    /// f32: a hint, [`BoundingSphere::intersects_ray`] decides when it says
+    /// no.
+    #[inline(always)]
+    fn clearly_intersects_f32(&self, o: Vec3A, d: Vec3A, t_min: f32, t_max: f32) -> bool {
+        let f = o - Vec3A::from(self.center);
+        let a = d.length_squared();
+        let tc = -f.dot(d) / a;
+        let r2 = self.radius * self.radius;
+        let disc = r2 - (f + tc * d).length_squared();
+        let h = (disc / a).sqrt();
+        // False for a NaN anywhere (a zero or non-finite direction).
+        disc > 0.25 * r2 && tc + h >= t_min && tc - h <= t_max
     }
 }
 
@@ -212,6 +236,52 @@ mod tests {
         let s = BoundingSphere::from_points(&corners);
         let minimal = 3f32.sqrt() / 2.0;
         assert!(s.radius >= minimal && s.radius < minimal * 1.0001);
+    }
+
+    /// The f32 pre-test only accepts, so it cannot lose a pick; what can go
+    /// wrong is that it accepts rays that miss (wasted traversals) or
+    /// almost never accepts (dead weight). Near the origin, where f32 is
+    /// well conditioned, every accept must be an f64 accept, and it must take
+    /// most of the rays that pass through the inner part of the sphere.
+    #[test]
+    fn f32_pre_test_accepts_only_true_hits_and_most_square_ones() {
+        let mut state = 17u64;
+        let (mut fast, mut square) = (0, 0);
+        for _ in 0..50_000 {
+            let mut r = || rng(&mut state) * 2.0 - 1.0;
+            let sphere = BoundingSphere {
+                center: Vec3::new(r(), r(), r()) * 10.0,
+                radius: 0.1 + 5.0 * r().abs(),
+            };
+            let o = Vec3A::new(r(), r(), r()) * 20.0;
+            let aim = Vec3A::from(sphere.center) + Vec3A::new(r(), r(), r()) * sphere.radius;
+            let d = (aim - o) * (0.5 + r().abs());
+            let (t_min, t_max) = [(0.0, f32::INFINITY), (0.0, 0.7), (0.9, 1.3)][k(&mut state)];
+            let accepted = sphere.clearly_intersects_f32(o, d, t_min, t_max);
+            let truth = sphere.intersects_ray_f64(o, d, t_min, t_max);
+            assert!(!accepted || truth, "{sphere:?} {o} {d} [{t_min}, {t_max}]");
+            fast += accepted as usize;
+            // Through the inner half of the radius, in range: should be fast.
+            let f = (o - Vec3A::from(sphere.center)).as_dvec3();
+            let dd = d.as_dvec3();
+            let tc = -f.dot(dd) / dd.length_squared();
+            let miss = (f + tc * dd).length();
+            let h = ((sphere.radius as f64).powi(2) - miss * miss)
+                .max(0.0)
+                .sqrt()
+                / dd.length();
+            if miss < 0.6 * sphere.radius as f64 && tc + h > t_min as f64 && tc - h < t_max as f64 {
+                square += 1;
+            }
+        }
+        assert!(
+            square > 5_000 && fast * 10 >= square * 9,
+            "{fast} fast of {square}"
+        );
+    }
+
+    fn k(state: &mut u64) -> usize {
+        ((rng(state) * 3.0) as usize).min(2)
     }
 
     #[test]

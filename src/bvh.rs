@@ -210,6 +210,10 @@ pub(crate) struct Bvh4 {
     nodes: Vec<Node4>,
     /// The most entries the traversal stack can hold (see `collapse`).
     stack_bound: usize,
+    /// Whether the traversal prefetches the children it will visit: worth
+    /// it only when the tree and its leaves outgrow the caches (see
+    /// [`Bvh4::prefetch_when`]).
+    prefetch: bool,
 }
 
 /// A lane of a 4-wide node (`node · 4 + lane`), or none.
@@ -356,6 +360,10 @@ pub(crate) fn prefetch<T>(items: &[T]) {
     let _ = items;
 }
 
+/// The size from which a tree's traversal prefetches (a quarter of this
+/// machine's 2 MB L2, between the sizes measured faster without and with).
+pub(crate) const PREFETCH_BYTES: usize = 512 << 10;
+
 /// A child waiting on the traversal stack with its entry distance.
 #[derive(Clone, Copy)]
 struct Pending {
@@ -436,8 +444,19 @@ impl Bvh4 {
         let bvh4 = Self {
             nodes,
             stack_bound: 3 * deepest + 1,
+            prefetch: true,
         };
         (bvh4, lane_of)
+    }
+
+    /// Prefetches children only when the nodes and `leaf_bytes` (what the
+    /// leaves lead to) come to at least [`PREFETCH_BYTES`]. Measured per pick
+    /// without any prefetch: 2 % faster on a 1e3-triangle model (53 KB) and
+    /// on 100 instances of a 1e4-triangle one (0.5 MB), 8–9 % slower on
+    /// 1e5- and 1e6-triangle models (5–50 MB).
+    pub(crate) fn prefetch_when(mut self, leaf_bytes: usize) -> Self {
+        self.prefetch = self.bytes() + leaf_bytes >= PREFETCH_BYTES;
+        self
     }
 
     /// Replaces every leaf's slot range `(first, count)` by `f(first,
@@ -559,7 +578,7 @@ impl Bvh4 {
             let node = &nodes[current];
             let (entry, mask) = ray.entries(node, t_min4, *t_max);
             if mask != 0 {
-                if mask & (mask - 1) != 0 {
+                if self.prefetch && mask & (mask - 1) != 0 {
                     let mut m = mask;
                     while m != 0 {
                         let lane = m.trailing_zeros() as usize;

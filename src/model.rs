@@ -93,12 +93,15 @@ impl Model {
         // order (`primitive_indices`) is kept.
         let bvh = Bvh4::collapse(&bvh2);
         let primitive_indices = bvh2.primitive_indices;
-        let packets = primitive_indices
+        let packets: Vec<TrianglePacket> = primitive_indices
             .chunks(4)
             .map(|slots| {
                 TrianglePacket::new(slots.iter().map(|&i| mesh.triangle_positions(i as usize)))
             })
             .collect();
+        let leaf_bytes = std::mem::size_of_val(packets.as_slice())
+            + std::mem::size_of_val(primitive_indices.as_slice());
+        let bvh = bvh.prefetch_when(leaf_bytes);
         let aabb = Aabb::from_points(mesh.positions().iter().copied());
         let sphere = BoundingSphere::from_points(mesh.positions());
         Self {

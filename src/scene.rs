@@ -282,7 +282,10 @@ impl TopLevel {
             let start = slot_start[first as usize];
             (start, slot_start[(first + count) as usize] - start)
         });
-        self.bvh4 = bvh4;
+        // What a walk of the tree leads to: its nodes, the member list and
+        // the instance records.
+        let reached = self.members.len() * (4 + std::mem::size_of::<Instance>());
+        self.bvh4 = bvh4.prefetch_when(reached);
         self.lane_of = lane_of;
     }
 
