@@ -360,9 +360,10 @@ pub(crate) fn prefetch<T>(items: &[T]) {
     let _ = items;
 }
 
-/// The size from which a tree's traversal prefetches (a quarter of this
-/// machine's 2 MB L2, between the sizes measured faster without and with).
-pub(crate) const PREFETCH_BYTES: usize = 512 << 10;
+/// The size from which a tree's traversal prefetches: this machine's L2 per
+/// core (2 MB), between the sizes measured faster without (0.5 MB) and with
+/// (5 MB) prefetching.
+pub(crate) const PREFETCH_BYTES: usize = 2 << 20;
 
 /// A child waiting on the traversal stack with its entry distance.
 #[derive(Clone, Copy)]
@@ -452,7 +453,7 @@ impl Bvh4 {
     /// Prefetches children only when the nodes and `leaf_bytes` (what the
     /// leaves lead to) come to at least [`PREFETCH_BYTES`]. Measured per pick
     /// without any prefetch: 2 % faster on a 1e3-triangle model (53 KB) and
-    /// on 100 instances of a 1e4-triangle one (0.5 MB), 8–9 % slower on
+    /// on 100 instances of a 1e4-triangle one (0.57 MB), 8–9 % slower on
     /// 1e5- and 1e6-triangle models (5–50 MB).
     pub(crate) fn prefetch_when(mut self, leaf_bytes: usize) -> Self {
         self.prefetch = self.bytes() + leaf_bytes >= PREFETCH_BYTES;
