@@ -1,6 +1,7 @@
 //! `raypick bench`: every method on the same rays, side by side in one
 //! process, over the scene ladder. Times are medians and p99 of single
-//! picks after a warm-up; ratios are against raypick in the same run.
+//! picks after a warm-up, for the fast methods the medians over rounds
+//! ([`repeated_latencies`]); ratios are against raypick in the same run.
 
 use std::io::Write;
 use std::path::Path;
@@ -64,7 +65,8 @@ struct Method<'a> {
 }
 
 /// Median and p99 of single-pick latencies over `rays` (after a warm-up),
-/// stopping early once `budget_s` is spent.
+/// stopping early once `budget_s` is spent (the brute-force methods, whose
+/// picks take milliseconds).
 fn latency(
     pick: &dyn Fn(&Ray) -> bool,
     rays: &[Ray],
@@ -87,6 +89,45 @@ fn latency(
     ns.sort_by(f64::total_cmp);
     let at = |q: f64| ns[((ns.len() - 1) as f64 * q).round() as usize];
     (at(0.5), at(0.99), ns.len())
+}
+
+/// How many times [`repeated_latencies`] measures every fast method.
+const ROUNDS: usize = 5;
+
+/// Median and p99 of single-pick latencies of every method in `picks`, all
+/// over the same `rays`: `ROUNDS` rounds, each running every method over
+/// all the rays (after its warm-up) in an order that rotates from round to
+/// round; per method the median of its rounds' medians and of their p99s.
+/// A round takes milliseconds, so a burst of load from other jobs on this
+/// shared machine spoils a round of one method or two, and the median over
+/// rounds drops it instead of reporting it as that method's speed.
+fn repeated_latencies(
+    picks: &[&dyn Fn(&Ray) -> bool],
+    rays: &[Ray],
+    warmup: usize,
+) -> Vec<(f64, f64, usize)> {
+    let mut rounds = vec![Vec::with_capacity(ROUNDS); picks.len()];
+    for round in 0..ROUNDS {
+        for i in 0..picks.len() {
+            let m = (i + round) % picks.len();
+            rounds[m].push(latency(picks[m], rays, warmup, f64::INFINITY));
+        }
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    rounds
+        .into_iter()
+        .map(|r| {
+            let picks = r.iter().map(|x| x.2).sum();
+            (
+                median(r.iter().map(|x| x.0).collect()),
+                median(r.iter().map(|x| x.1).collect()),
+                picks,
+            )
+        })
+        .collect()
 }
 
 fn methods(w: &Workload) -> Vec<Method<'_>> {
@@ -177,14 +218,19 @@ pub fn run(args: &BenchArgs, out: &mut impl Write) -> Result<(), String> {
         let w = grid_scene(instances, triangles, 1);
         let rays = camera_rays(&w.scene, &w.camera, picks, 2);
         let tris = w.scene.models()[0].mesh().triangles().len();
-        for m in methods(&w) {
-            let budget = if m.brute_force { 2.0 } else { 10.0 };
-            let (median_ns, p99_ns, n) = latency(
-                &*m.pick,
-                &rays,
-                if m.brute_force { 1 } else { warmup },
-                budget,
-            );
+        let methods = methods(&w);
+        let fast: Vec<&dyn Fn(&Ray) -> bool> = methods
+            .iter()
+            .filter(|m| !m.brute_force)
+            .map(|m| &*m.pick)
+            .collect();
+        let mut fast_latencies = repeated_latencies(&fast, &rays, warmup).into_iter();
+        for m in &methods {
+            let (median_ns, p99_ns, n) = if m.brute_force {
+                latency(&*m.pick, &rays, 1, 2.0)
+            } else {
+                fast_latencies.next().expect("one per fast method")
+            };
             let row = Row {
                 instances,
                 triangles: tris,
