@@ -2,8 +2,9 @@
 //! rays as the default). Same mesh (a 100k-triangle teapot), same rays, same
 //! watertight kernel in every closure; only the tree and its traversal
 //! differ:
-//! - `raypick`: `Scene::cast_ray` on one identity instance (obvhs BVH2, our
-//!   conservative nearest-first traversal, plus the instance overhead);
+//! - `raypick`: `Scene::cast_ray` on the one instance (obvhs's BVH2
+//!   collapsed to our 4-wide tree, our conservative nearest-first traversal
+//!   and 4-wide kernel, plus the instance overhead and the full `Hit`);
 //! - `obvhs-bvh2`: obvhs's own `Bvh2::ray_traverse`;
 //! - `obvhs-cwbvh`: obvhs's 8-wide compressed `CwBvh::ray_traverse`.
 //!
@@ -33,10 +34,10 @@ fn layouts(c: &mut Criterion) {
         .1
         .world_from_local;
     // obvhs works in model space: move the rays there once, outside the timing.
+    let inv = inst.inverse();
     let local: Vec<(Vec3A, Vec3A)> = rays
         .iter()
         .map(|r| {
-            let inv = inst.inverse();
             (
                 inv.transform_point3(r.origin).into(),
                 inv.transform_vector3(r.direction).into(),
@@ -64,28 +65,25 @@ fn layouts(c: &mut Criterion) {
             w.scene.cast_ray(&rays[i], &settings)
         })
     });
-    group.bench_function("obvhs-bvh2", |b| {
-        b.iter(|| {
-            i = (i + 1) % local.len();
-            let (o, d) = local[i];
-            let sr = ShearedRay::new(o, d);
-            let mut hit = RayHit::none();
-            bvh2.ray_traverse(obvhs::ray::Ray::new_inf(o, d), &mut hit, |ray, id| {
-                kernel(&sr, &tris[bvh2.primitive_indices[id] as usize], ray.tmax)
-            })
-        })
-    });
-    group.bench_function("obvhs-cwbvh", |b| {
-        b.iter(|| {
-            i = (i + 1) % local.len();
-            let (o, d) = local[i];
-            let sr = ShearedRay::new(o, d);
-            let mut hit = RayHit::none();
-            cwbvh.ray_traverse(obvhs::ray::Ray::new_inf(o, d), &mut hit, |ray, id| {
-                kernel(&sr, &tris[cwbvh.primitive_indices[id] as usize], ray.tmax)
-            })
-        })
-    });
+    // The same pick through either obvhs tree (both have `ray_traverse` and
+    // `primitive_indices`, but no trait in common).
+    macro_rules! obvhs_pick {
+        ($name:literal, $tree:expr) => {
+            group.bench_function($name, |b| {
+                b.iter(|| {
+                    i = (i + 1) % local.len();
+                    let (o, d) = local[i];
+                    let sr = ShearedRay::new(o, d);
+                    let mut hit = RayHit::none();
+                    $tree.ray_traverse(obvhs::ray::Ray::new_inf(o, d), &mut hit, |ray, id| {
+                        kernel(&sr, &tris[$tree.primitive_indices[id] as usize], ray.tmax)
+                    })
+                })
+            });
+        };
+    }
+    obvhs_pick!("obvhs-bvh2", bvh2);
+    obvhs_pick!("obvhs-cwbvh", cwbvh);
     group.finish();
 }
 

@@ -403,14 +403,19 @@ impl Bvh4 {
         let mut deepest = 1;
         while let Some((n2, n4, d)) = work.pop() {
             deepest = deepest.max(d);
-            let mut lanes: Vec<usize> = if src[n2].is_leaf() {
-                vec![n2] // a one-leaf tree: the root holds the leaf
+            // The BVH2 nodes that become this node's lanes (no allocation:
+            // collapses run once per build and once per top-level insertion).
+            let mut lanes = [0usize; 4];
+            let mut used = if src[n2].is_leaf() {
+                lanes[0] = n2; // a one-leaf tree: the root holds the leaf
+                1
             } else {
                 let first = src[n2].first_index as usize;
-                vec![first, first + 1]
+                lanes[..2].copy_from_slice(&[first, first + 1]);
+                2
             };
-            while lanes.len() < 4 {
-                let widest = lanes
+            while used < 4 {
+                let widest = lanes[..used]
                     .iter()
                     .enumerate()
                     .filter(|(_, &c)| !src[c].is_leaf())
@@ -424,9 +429,10 @@ impl Bvh4 {
                 let Some(i) = widest else { break };
                 let first = src[lanes[i]].first_index as usize;
                 lanes[i] = first;
-                lanes.push(first + 1);
+                lanes[used] = first + 1;
+                used += 1;
             }
-            for (lane, &c) in lanes.iter().enumerate() {
+            for (lane, &c) in lanes[..used].iter().enumerate() {
                 let node = &src[c];
                 lane_of[c] = LaneRef::new(n4, lane);
                 if node.is_leaf() {

@@ -142,10 +142,7 @@ impl Scene {
     /// same [`Hit`] that `cast_ray` returns.
     pub fn cast_ray_bare(&self, ray: &Ray, settings: &RayCastSettings) -> Option<RayHit> {
         let (index, mh) = self.closest(ray, settings, &all_instances)?;
-        let inst = self.instances[index as usize]
-            .as_ref()
-            .expect("hit on a live instance");
-        Some(self.ray_hit(index, inst, &mh))
+        Some(self.ray_hit(index, self.hit_instance(index), &mh))
     }
 
     /// The closest kernel hit and its instance index. Equal `t` is broken
@@ -241,10 +238,15 @@ impl Scene {
     }
 
     fn hit_record(&self, index: u32, mh: ModelHit) -> Hit {
-        let inst = self.instances[index as usize]
+        self.make_hit(index, self.hit_instance(index), mh)
+    }
+
+    /// The instance a query's hit came from (live: queries skip removed
+    /// slots).
+    fn hit_instance(&self, index: u32) -> &Instance {
+        self.instances[index as usize]
             .as_ref()
-            .expect("hit on a live instance");
-        self.make_hit(index, inst, mh)
+            .expect("hit on a live instance")
     }
 
     /// The traversal core every query shares: top-level BVH nearest first,

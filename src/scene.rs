@@ -162,8 +162,9 @@ pub(crate) struct TopLevel {
     group_list: Vec<u32>,
     group_box: Vec<Aabb>,
     group_of: Vec<u32>,
-    moves: usize,
-    insertions: usize,
+    /// Moves refitted and additions inserted since the build (see
+    /// [`TopLevel::worn`]).
+    edits: usize,
     /// Set by every query, cleared by every insertion: an addition to a tree
     /// nobody has queried since the last one is a bulk load, which a rebuild
     /// serves better than one O(n) re-collapse per instance.
@@ -255,8 +256,7 @@ impl TopLevel {
             group_list,
             group_box,
             group_of,
-            moves: 0,
-            insertions: 0,
+            edits: 0,
             queried: AtomicBool::new(false),
         };
         top.collapse();
@@ -305,12 +305,10 @@ impl TopLevel {
     /// insertion (a greedy search for the best sibling, with rotations),
     /// then [`TopLevel::collapse`]. Returns `false`, changing nothing, when
     /// a rebuild serves better: an empty tree, a bulk load (no query since
-    /// the last insertion), or more insertions than the tree's quality
-    /// lasts (the same budget as moves).
+    /// the last insertion), or a worn tree ([`TopLevel::worn`]).
     fn insert(&mut self, instance: usize, b: Aabb) -> bool {
         let groups = self.group_box.len();
-        if groups == 0 || !*self.queried.get_mut() || self.insertions + self.moves > 64 + groups / 4
-        {
+        if groups == 0 || !*self.queried.get_mut() || self.worn() {
             return false;
         }
         let g = groups as u32;
@@ -324,19 +322,19 @@ impl TopLevel {
         self.bvh
             .insert_primitive(bvh::tie_broken(to_obvhs(b), groups), g);
         self.collapse();
-        self.insertions += 1;
+        self.edits += 1;
         *self.queried.get_mut() = false;
         true
     }
 
     /// Grows the group box of `instance` to hold `b` and refits the path to
     /// the root. Returns `false` when the instance is not in this tree or
-    /// the tree has had as many edits as its quality lasts.
+    /// the tree is worn ([`TopLevel::worn`]).
     fn grow(&mut self, instance: usize, b: Aabb) -> bool {
         let Some(&g) = self.group_of.get(instance) else {
             return false;
         };
-        if g == NO_GROUP || self.insertions + self.moves > 64 + self.group_box.len() / 4 {
+        if g == NO_GROUP || self.worn() {
             return false;
         }
         let g = g as usize;
@@ -358,8 +356,15 @@ impl TopLevel {
             self.bvh.nodes[node].set_aabb(u);
             self.bvh4.refit_lane(self.lane_of[node], &u);
         }
-        self.moves += 1;
+        self.edits += 1;
         true
+    }
+
+    /// More refits and insertions than the tree's quality lasts (grown
+    /// boxes overlap, inserted leaves sit where a build would not put
+    /// them): the next edit drops it for a rebuild.
+    fn worn(&self) -> bool {
+        self.edits > 64 + self.group_box.len() / 4
     }
 }
 
@@ -429,7 +434,7 @@ impl Scene {
         let model = &self.models[inst.model.0 as usize];
         // All or nothing: on an error the instance is left as it was.
         *inst = Instance::new(inst.model, world_from_local, inst.mask, inst.source, model)?;
-        let b = model.aabb().transformed(&world_from_local);
+        let b = world_box(inst, &self.models);
         if let Some(top) = self.top.get_mut() {
             // Refit in place while the tree's quality lasts; after many edits
             // (grown boxes overlap) rebuild on the next query.
