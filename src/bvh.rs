@@ -466,6 +466,15 @@ impl Bvh4 {
         self
     }
 
+    /// Every leaf's slot range `(first, count)`, in node order.
+    pub(crate) fn leaf_ranges(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
+        self.nodes.iter().flat_map(|n| {
+            (0..4)
+                .filter(|&lane| n.count[lane] > 0)
+                .map(|lane| (n.child[lane], n.count[lane]))
+        })
+    }
+
     /// Replaces every leaf's slot range `(first, count)` by `f(first,
     /// count)` (a range of whatever the caller's leaves index; `count ≥ 1`).
     pub(crate) fn remap_leaves(&mut self, f: impl Fn(u32, u32) -> (u32, u32)) {

@@ -26,7 +26,8 @@ pub struct Model {
     /// lane `i % 4` of packet `i / 4` and mesh triangle
     /// `primitive_indices[i]`. Packets run across leaf boundaries (no
     /// padding, so no memory beyond 36 B per triangle): a leaf's test masks
-    /// the lanes outside its slot range.
+    /// the lanes outside its slot range. The leaves are laid out in
+    /// [`packing_order`], so that a leaf touches `⌈count/4⌉` packets.
     packets: Vec<TrianglePacket>,
     aabb: Aabb,
     sphere: BoundingSphere,
@@ -63,6 +64,53 @@ impl LocalRay {
     }
 }
 
+/// How far ahead of its turn [`packing_order`] may place a leaf.
+const PACKING_WINDOW: usize = 8;
+
+/// The leaf ranges `(first, count)` in the order their slots are laid out,
+/// one after another, in the packets. A leaf starting at lane `l` of a
+/// packet takes `⌈(l + count)/4⌉` packet tests, at least `⌈count/4⌉`; laid
+/// out in the BVH2's order, leaves (5 triangles on average) took 2 packet
+/// tests each. So each leaf is chosen among the next [`PACKING_WINDOW`]
+/// (near the BVH2's order, which keeps neighbouring leaves near in memory)
+/// to need no packet beyond `⌈count/4⌉`, then to end its packet, then
+/// earliest.
+fn packing_order(mut leaves: Vec<(u32, u32)>) -> Vec<(u32, u32)> {
+    leaves.sort_unstable();
+    let mut pending: std::collections::VecDeque<(u32, u32)> = leaves.into();
+    let mut order = Vec::with_capacity(pending.len());
+    let mut lane = 0;
+    while !pending.is_empty() {
+        let cost = |count: u32| {
+            let extra = (lane + count).div_ceil(4) - count.div_ceil(4);
+            (extra, (lane + count) % 4 != 0)
+        };
+        let (best, _) = pending
+            .iter()
+            .take(PACKING_WINDOW)
+            .enumerate()
+            .min_by_key(|&(i, &(_, count))| (cost(count), i))
+            .expect("pending is not empty");
+        let leaf = pending.remove(best).expect("in range");
+        lane = (lane + leaf.1) % 4;
+        order.push(leaf);
+    }
+    order
+}
+
+/// The slots of `slots` (mesh triangles) laid out leaf by leaf in
+/// [`packing_order`], and `bvh`'s leaves pointed at their new ranges.
+fn packed_slots(bvh: &mut Bvh4, slots: &[u32]) -> Vec<u32> {
+    let mut new_first = vec![0; slots.len()];
+    let mut packed = Vec::with_capacity(slots.len());
+    for (first, count) in packing_order(bvh.leaf_ranges().collect()) {
+        new_first[first as usize] = packed.len() as u32;
+        packed.extend_from_slice(&slots[first as usize..(first + count) as usize]);
+    }
+    bvh.remap_leaves(|first, count| (new_first[first as usize], count));
+    packed
+}
+
 impl std::fmt::Debug for Model {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Model")
@@ -91,8 +139,8 @@ impl Model {
         let bvh2 = bvh::build_triangles(&tris, preset);
         // The BVH2's nodes are dropped after the collapse: only its leaf
         // order (`primitive_indices`) is kept.
-        let bvh = Bvh4::collapse(&bvh2);
-        let primitive_indices = bvh2.primitive_indices;
+        let mut bvh = Bvh4::collapse(&bvh2);
+        let primitive_indices = packed_slots(&mut bvh, &bvh2.primitive_indices);
         let packets: Vec<TrianglePacket> = primitive_indices
             .chunks(4)
             .map(|slots| {
@@ -215,5 +263,88 @@ impl Model {
                 ControlFlow::Continue(())
             },
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::default_scene::teapot_mesh;
+    use crate::rng::SplitMix64;
+
+    /// Packet tests a leaf layout costs: a leaf of `count` slots from slot
+    /// `first` touches packets `first / 4 ..= (first + count − 1) / 4`.
+    fn packets_touched(ranges: impl Iterator<Item = (u32, u32)>) -> u32 {
+        ranges
+            .map(|(first, count)| (first + count - 1) / 4 - first / 4 + 1)
+            .sum()
+    }
+
+    /// Contiguous leaves of the given sizes, from slot 0.
+    fn leaves_of(sizes: &[u32]) -> Vec<(u32, u32)> {
+        let mut first = 0;
+        sizes
+            .iter()
+            .map(|&c| {
+                first += c;
+                (first - c, c)
+            })
+            .collect()
+    }
+
+    /// Lays `order` out one after another, as `packed_slots` does.
+    fn laid_out(order: &[(u32, u32)]) -> Vec<(u32, u32)> {
+        let sizes: Vec<u32> = order.iter().map(|l| l.1).collect();
+        leaves_of(&sizes)
+    }
+
+    #[test]
+    fn packing_order_is_a_permutation_that_never_costs_more_packets() {
+        let mut rng = SplitMix64::new(7);
+        for case in 0..500 {
+            let sizes: Vec<u32> = (0..1 + rng.below(60))
+                .map(|_| 1 + rng.below(8) as u32)
+                .collect();
+            let leaves = leaves_of(&sizes);
+            let order = packing_order(leaves.clone());
+            let mut sorted = order.clone();
+            sorted.sort_unstable();
+            assert_eq!(sorted, leaves, "case {case}: not a permutation");
+            let before = packets_touched(leaves.iter().copied());
+            let after = packets_touched(laid_out(&order).into_iter());
+            assert!(after <= before, "case {case}: {after} > {before}");
+        }
+    }
+
+    #[test]
+    fn packing_order_reaches_the_fewest_packets_when_sizes_complete_each_other() {
+        // In order: 5 from lane 0 (2 packets), 5 from lane 1 (2), 3 from
+        // lane 2 (2), 3 from lane 1 (1) = 7. Packed: 5, 3, 5, 3 = 2+1+2+1.
+        let leaves = leaves_of(&[5, 5, 3, 3]);
+        assert_eq!(packets_touched(leaves.iter().copied()), 7);
+        let order = packing_order(leaves);
+        assert_eq!(packets_touched(laid_out(&order).into_iter()), 6);
+    }
+
+    #[test]
+    fn a_model_s_leaves_cover_its_slots_once_and_touch_few_packets() {
+        let model = Model::new(teapot_mesh(8));
+        let mut ranges: Vec<(u32, u32)> = model.bvh.leaf_ranges().collect();
+        let fewest: u32 = ranges.iter().map(|l| l.1.div_ceil(4)).sum();
+        let touched = packets_touched(ranges.iter().copied());
+        ranges.sort_unstable();
+        let mut next = 0;
+        for (first, count) in ranges {
+            assert_eq!(first, next, "slots skipped or shared");
+            next += count;
+        }
+        assert_eq!(next as usize, model.primitive_indices.len());
+        // Measured: 1,290 packets, 1.8 % over the fewest (1,267); the leaves
+        // in BVH2 order touched 1,695 (34 % over).
+        assert!(
+            (touched as f64) < 1.05 * fewest as f64,
+            "{touched} packets touched, fewest {fewest}"
+        );
+        eprintln!("teapot(8): {touched} packets touched, fewest {fewest}");
     }
 }
