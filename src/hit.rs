@@ -1,6 +1,6 @@
 //! The full surface record of a pick, built once for the winning hit.
 
-use glam::{DAffine3, DVec3, Mat3, Vec2, Vec3};
+use glam::{DAffine3, DVec3, Mat3, Mat3A, Vec2, Vec3, Vec3A};
 
 use crate::model::ModelHit;
 use crate::normal_map::{perturb_normal_at, NormalMap};
@@ -51,9 +51,33 @@ impl TangentFrame {
         // Cofactor matrix: columns c1 × c2, c2 × c0, c0 × c1 = det · M⁻ᵀ.
         let (c0, c1, c2) = (linear.x_axis, linear.y_axis, linear.z_axis);
         let cofactor = Mat3::from_cols(c1.cross(c2), c2.cross(c0), c0.cross(c1));
-        let handedness = handedness * det_sign;
-        let (normal, tangent, bitangent) =
-            orthonormal_frame(cofactor * normal * det_sign, linear * tangent, handedness);
+        Self::through(
+            &Mat3A::from(linear),
+            &Mat3A::from(cofactor * det_sign),
+            det_sign < 0.0,
+            normal,
+            tangent,
+            handedness,
+        )
+    }
+
+    /// [`Self::moved`] with the normal matrix (any positive multiple of
+    /// `linear`'s inverse transpose) and whether `linear` mirrors already
+    /// known: what an [`Instance`] caches.
+    fn through(
+        linear: &Mat3A,
+        normal_matrix: &Mat3A,
+        mirrored: bool,
+        normal: Vec3,
+        tangent: Vec3,
+        handedness: f32,
+    ) -> Self {
+        let handedness = if mirrored { -handedness } else { handedness };
+        let (normal, tangent, bitangent) = orthonormal_frame(
+            (*normal_matrix * Vec3A::from(normal)).into(),
+            (*linear * Vec3A::from(tangent)).into(),
+            handedness,
+        );
         TangentFrame {
             normal,
             tangent,
@@ -234,20 +258,25 @@ impl Scene {
         let tri = mesh.triangles()[mh.triangle as usize].map(|i| i as usize);
         let (u, v) = (mh.hit.u, mh.hit.v);
         let w = [1.0 - u as f64 - v as f64, u as f64, v as f64];
-        let mix3 = |a: [Vec3; 3]| -> Vec3 {
-            (a[0].as_dvec3() * w[0] + a[1].as_dvec3() * w[1] + a[2].as_dvec3() * w[2]).as_vec3()
-        };
         let corners = mh.corners;
-        let local_point = mix3(corners);
+        // The point in f64 (the world point must be exact to f32 rounding
+        // far from the origin); attributes, which are normalised or only
+        // looked up with, in f32.
+        let local_point = (corners[0].as_dvec3() * w[0]
+            + corners[1].as_dvec3() * w[1]
+            + corners[2].as_dvec3() * w[2])
+            .as_vec3();
+        let wf = w.map(|x| x as f32);
+        let mix = |a: [Vec3; 3]| a[0] * wf[0] + a[1] * wf[1] + a[2] * wf[2];
         let brief = self.ray_hit(index, inst, &mh);
         let uv = mesh.uvs().map(|uvs| {
             let [a, b, c] = tri.map(|i| uvs[i]);
-            a * w[0] as f32 + b * w[1] as f32 + c * w[2] as f32
+            a * wf[0] + b * wf[1] + c * wf[2]
         });
         let frame = model.tangents().map(|tangents| {
             let local_n = mesh
                 .normals()
-                .map(|ns| mix3(tri.map(|i| ns[i])))
+                .map(|ns| mix(tri.map(|i| ns[i])))
                 .filter(|n| n.length_squared() > 0.0)
                 .unwrap_or_else(|| winding_normal(corners).normalize_or_zero().as_vec3());
             let t4 = interpolated_tangent(
@@ -255,10 +284,12 @@ impl Scene {
                 mesh.uvs().map(|uvs| tri.map(|i| uvs[i])),
                 tri.map(|i| tangents[i]),
                 local_n,
-                w.map(|x| x as f32),
+                wf,
             );
-            TangentFrame::moved(
-                Mat3::from(inst.world_from_local.matrix3),
+            TangentFrame::through(
+                &inst.world_from_local.matrix3,
+                &inst.normal_matrix,
+                inst.is_mirrored(),
                 local_n,
                 t4.truncate(),
                 t4.w,

@@ -302,6 +302,12 @@ fn fit_len<T: Copy>(data: &[T], len: usize, fill: T) -> Cow<'_, [T]> {
 /// `v` (it divides by the largest component first); `None` for zero or
 /// non-finite input.
 fn unit(v: Vec3) -> Option<Vec3> {
+    // Where `|v|²` can neither overflow nor lose bits to underflow, divide
+    // by `|v|` directly; else scale by the largest component first.
+    let l2 = v.length_squared();
+    if (1e-30..=1e30).contains(&l2) {
+        return Some(v / l2.sqrt());
+    }
     let m = v.abs().max_element();
     if !(m > 0.0 && m.is_finite()) {
         return None;
