@@ -200,24 +200,16 @@ impl BoundingSphere {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rng::SplitMix64;
     use glam::{Quat, Vec3A};
-
-    /// splitmix64, for seeded loops.
-    fn rng(state: &mut u64) -> f32 {
-        *state = state.wrapping_add(0x9E3779B97F4A7C15);
-        let mut z = *state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
-        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
-    }
 
     #[test]
     fn sphere_contains_every_point_in_f32_far_from_origin() {
-        let mut s = 7;
+        let mut s = SplitMix64::new(7);
         for &offset in &[0.0, 1e3, 1e5, 1e7] {
             let points: Vec<Vec3> = (0..2000)
                 .map(|_| {
-                    Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)) * 2.0 - 1.0
+                    Vec3::new(s.next_f32(), s.next_f32(), s.next_f32()) * 2.0 - 1.0
                         + Vec3::splat(offset)
                 })
                 .collect();
@@ -245,10 +237,10 @@ mod tests {
     /// most of the rays that pass through the inner part of the sphere.
     #[test]
     fn f32_pre_test_accepts_only_true_hits_and_most_square_ones() {
-        let mut state = 17u64;
+        let mut state = SplitMix64::new(17);
         let (mut fast, mut square) = (0, 0);
         for _ in 0..50_000 {
-            let mut r = || rng(&mut state) * 2.0 - 1.0;
+            let mut r = || state.next_f32() * 2.0 - 1.0;
             let sphere = BoundingSphere {
                 center: Vec3::new(r(), r(), r()) * 10.0,
                 radius: 0.1 + 5.0 * r().abs(),
@@ -256,7 +248,8 @@ mod tests {
             let o = Vec3A::new(r(), r(), r()) * 20.0;
             let aim = Vec3A::from(sphere.center) + Vec3A::new(r(), r(), r()) * sphere.radius;
             let d = (aim - o) * (0.5 + r().abs());
-            let (t_min, t_max) = [(0.0, f32::INFINITY), (0.0, 0.7), (0.9, 1.3)][k(&mut state)];
+            let (t_min, t_max) = [(0.0, f32::INFINITY), (0.0, 0.7), (0.9, 1.3)]
+                [((state.next_f32() * 3.0) as usize).min(2)];
             let accepted = sphere.clearly_intersects_f32(o, d, t_min, t_max);
             let truth = sphere.intersects_ray_f64(o, d, t_min, t_max);
             assert!(!accepted || truth, "{sphere:?} {o} {d} [{t_min}, {t_max}]");
@@ -280,15 +273,11 @@ mod tests {
         );
     }
 
-    fn k(state: &mut u64) -> usize {
-        ((rng(state) * 3.0) as usize).min(2)
-    }
-
     #[test]
     fn stable_ray_sphere_never_misses_far_spheres() {
         // Oracle: a ray aimed at a point inside the ball must hit it (RTG ch. 7
         // measured 22 % misses for the classic form at L/r = 1e4).
-        let mut s = 11;
+        let mut s = SplitMix64::new(11);
         for &dist in &[1e1f32, 1e3, 1e4, 1e5] {
             let sphere = BoundingSphere {
                 center: Vec3::new(dist, 0.0, 0.0),
@@ -296,7 +285,7 @@ mod tests {
             };
             for _ in 0..2000 {
                 let target = sphere.center
-                    + (Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)) * 2.0 - 1.0) * 0.57;
+                    + (Vec3::new(s.next_f32(), s.next_f32(), s.next_f32()) * 2.0 - 1.0) * 0.57;
                 let d = Vec3A::from(target);
                 assert!(
                     sphere.intersects_ray(Vec3A::ZERO, d, 0.0, f32::INFINITY),
@@ -313,18 +302,18 @@ mod tests {
 
     #[test]
     fn transformed_sphere_and_box_contain_transformed_points() {
-        let mut s = 3;
+        let mut s = SplitMix64::new(3);
         for _ in 0..200 {
             let scale = Vec3::new(
-                rng(&mut s) * 10.0 + 0.01,
-                rng(&mut s) * 3.0 + 0.1,
-                -(rng(&mut s) + 0.2),
+                s.next_f32() * 10.0 + 0.01,
+                s.next_f32() * 3.0 + 0.1,
+                -(s.next_f32() + 0.2),
             );
             let rot = Quat::from_euler(
                 glam::EulerRot::XYZ,
-                rng(&mut s) * 6.0,
-                rng(&mut s),
-                rng(&mut s) * 3.0,
+                s.next_f32() * 6.0,
+                s.next_f32(),
+                s.next_f32() * 3.0,
             );
             let shear = Affine3A::from_cols_array(&[
                 1.0, 0.3, 0.0, 0.0, 1.0, 0.0, 0.5, 0.0, 1.0, 0.0, 0.0, 0.0,
@@ -332,10 +321,10 @@ mod tests {
             let m = Affine3A::from_scale_rotation_translation(
                 scale,
                 rot,
-                Vec3::splat(rng(&mut s) * 1e4),
+                Vec3::splat(s.next_f32() * 1e4),
             ) * shear;
             let points: Vec<Vec3> = (0..100)
-                .map(|_| Vec3::new(rng(&mut s), rng(&mut s), rng(&mut s)) * 4.0 - 2.0)
+                .map(|_| Vec3::new(s.next_f32(), s.next_f32(), s.next_f32()) * 4.0 - 2.0)
                 .collect();
             let sphere = BoundingSphere::from_points(&points).transformed(&m);
             let aabb = Aabb::from_points(points.iter().copied()).transformed(&m);

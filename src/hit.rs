@@ -5,7 +5,9 @@ use glam::{DAffine3, DVec3, Mat3, Mat3A, Vec2, Vec3, Vec3A};
 use crate::model::ModelHit;
 use crate::normal_map::{perturb_normal_at, NormalMap};
 use crate::scene::{Instance, InstanceId, ModelId, Scene};
-use crate::tangent::{interpolated_tangent, orthonormal_frame, tangent_from_frame};
+use crate::tangent::{
+    barycentric_mix, interpolated_tangent, orthonormal_frame, tangent_from_frame,
+};
 use crate::triangle::TriangleHit;
 
 /// An orthonormal shading frame at a hit, in world space.
@@ -36,13 +38,6 @@ impl TangentFrame {
     /// handedness times `sign(det linear)`. Unit and never NaN for any input; a
     /// singular `linear` gives the fallbacks of [`orthonormal_frame`].
     pub fn transformed(&self, linear: Mat3) -> TangentFrame {
-        Self::moved(linear, self.normal, self.tangent, self.handedness)
-    }
-
-    /// The frame of a (not necessarily orthonormal) normal, tangent and
-    /// handedness sign, moved by `linear` as [`Self::transformed`] describes:
-    /// how a hit's model-space frame reaches world space.
-    pub(crate) fn moved(linear: Mat3, normal: Vec3, tangent: Vec3, handedness: f32) -> Self {
         let det_sign = if linear.determinant() < 0.0 {
             -1.0
         } else {
@@ -55,15 +50,18 @@ impl TangentFrame {
             &Mat3A::from(linear),
             &Mat3A::from(cofactor * det_sign),
             det_sign < 0.0,
-            normal,
-            tangent,
-            handedness,
+            self.normal,
+            self.tangent,
+            self.handedness,
         )
     }
 
-    /// [`Self::moved`] with the normal matrix (any positive multiple of
-    /// `linear`'s inverse transpose) and whether `linear` mirrors already
-    /// known: what an [`Instance`] caches.
+    /// The frame of a (not necessarily orthonormal) normal, tangent and
+    /// handedness sign moved by `linear` as [`Self::transformed`] describes,
+    /// with the normal matrix (any positive multiple of `linear`'s inverse
+    /// transpose) and whether `linear` mirrors already known: how a hit's
+    /// model-space frame reaches world space through what an [`Instance`]
+    /// caches.
     fn through(
         linear: &Mat3A,
         normal_matrix: &Mat3A,
@@ -267,25 +265,17 @@ impl Scene {
             + corners[2].as_dvec3() * w[2])
             .as_vec3();
         let wf = w.map(|x| x as f32);
-        let mix = |a: [Vec3; 3]| a[0] * wf[0] + a[1] * wf[1] + a[2] * wf[2];
         let brief = self.ray_hit(index, inst, &mh);
-        let uv = mesh.uvs().map(|uvs| {
-            let [a, b, c] = tri.map(|i| uvs[i]);
-            a * wf[0] + b * wf[1] + c * wf[2]
-        });
+        let corner_uvs = mesh.uvs().map(|uvs| tri.map(|i| uvs[i]));
+        let uv = corner_uvs.map(|c| barycentric_mix(c, wf));
         let frame = model.tangents().map(|tangents| {
             let local_n = mesh
                 .normals()
-                .map(|ns| mix(tri.map(|i| ns[i])))
+                .map(|ns| barycentric_mix(tri.map(|i| ns[i]), wf))
                 .filter(|n| n.length_squared() > 0.0)
                 .unwrap_or_else(|| winding_normal(corners).normalize_or_zero().as_vec3());
-            let t4 = interpolated_tangent(
-                corners,
-                mesh.uvs().map(|uvs| tri.map(|i| uvs[i])),
-                tri.map(|i| tangents[i]),
-                local_n,
-                wf,
-            );
+            let t4 =
+                interpolated_tangent(corners, corner_uvs, tri.map(|i| tangents[i]), local_n, wf);
             TangentFrame::through(
                 &inst.world_from_local.matrix3,
                 &inst.normal_matrix,

@@ -227,7 +227,16 @@ pub fn interpolated_tangent(
             return own.s.extend(sign_or(normal.cross(own.s).dot(own.t), 1.0));
         }
     }
-    tangents[0] * weights[0] + tangents[1] * weights[1] + tangents[2] * weights[2]
+    barycentric_mix(tangents, weights)
+}
+
+/// `a₀·w₀ + a₁·w₁ + a₂·w₂` in f32: a vertex attribute at barycentric
+/// `weights` of a triangle.
+pub(crate) fn barycentric_mix<T>(a: [T; 3], weights: [f32; 3]) -> T
+where
+    T: Copy + std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T>,
+{
+    a[0] * weights[0] + a[1] * weights[1] + a[2] * weights[2]
 }
 
 /// Seed §1.1.4: `M_vt`, the matrix whose **rows** are `p_s = t`, `p_t = b` and

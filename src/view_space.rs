@@ -123,7 +123,7 @@ pub fn pick_view_space(
                     id.0,
                     ModelHit {
                         triangle: triangle as u32,
-                        corners: corners.map(|i| mesh.positions()[i as usize]),
+                        corners: mesh.triangle_positions(triangle),
                         hit,
                     },
                 ));
