@@ -1,6 +1,6 @@
 //! Our traversal over obvhs's BVH2: obvhs builds the tree, we collapse it
-//! into a 4-wide BVH ([`Bvh4`], four child boxes per `Vec4` slab test) and
-//! walk that, for models and for the top level alike (the top level keeps
+//! into an 8-wide BVH ([`Bvh8`], eight child boxes per node, tested as two
+//! `Vec4` slabs) and walk that, for models and for the top level alike (the top level keeps
 //! its BVH2 for refits and copies refitted boxes into the collapse).
 //!
 //! We walk our own collapse of obvhs's `Bvh2` nodes (they are plain data)
@@ -199,78 +199,115 @@ impl BoxRay {
     }
 }
 
-/// A 4-wide BVH collapsed from obvhs's BVH2 after the build, for both
-/// levels (FACTS: one SIMD test of four child boxes does the work of three
-/// BVH2 node visits). Leaves are ranges `(first, count)`: of the BVH2's leaf
-/// slots after the collapse (the caller keeps `primitive_indices`), or of
-/// whatever the caller maps them to with [`Bvh4::remap_leaves`].
-#[derive(Clone, Debug, Default)]
-pub(crate) struct Bvh4 {
+/// A wide BVH collapsed from obvhs's BVH2 after the build: inner nodes of
+/// up to `4·C` children whose boxes are tested `C` `Vec4` slabs at a time
+/// (FACTS: one 4-wide test does the work of three BVH2 node visits; wider
+/// nodes shorten the chain of dependent node loads further). Leaves are
+/// ranges `(first, count)`: of the BVH2's leaf slots after the collapse (the
+/// caller keeps `primitive_indices`), or of whatever the caller maps them to
+/// with [`Bvh::remap_leaves`].
+#[derive(Clone, Debug)]
+pub(crate) struct Bvh<const C: usize> {
     /// Inner nodes; the root is `nodes[0]` (empty for an empty BVH2).
-    nodes: Vec<Node4>,
+    nodes: Vec<Node<C>>,
     /// The most entries the traversal stack can hold (see `collapse`).
     stack_bound: usize,
     /// Whether the traversal prefetches the children it will visit: worth
     /// it only when the tree and its leaves outgrow the caches (see
-    /// [`Bvh4::prefetch_when`]).
+    /// [`Bvh::prefetch_when`]).
     prefetch: bool,
 }
 
-/// A lane of a 4-wide node (`node · 4 + lane`), or none.
+/// Eight children to a node: what models and the top level use. Against
+/// four (`Bvh<1>`, tested against the same oracles so that the comparison
+/// can be re-run by changing this alias) it was 3–5 % faster per pick on
+/// models of 1e3–1e6 triangles and on 1e2–1e5 instances (README).
+pub(crate) type Bvh8 = Bvh<2>;
+
+impl<const C: usize> Default for Bvh<C> {
+    fn default() -> Self {
+        Self {
+            nodes: Vec::new(),
+            stack_bound: 0,
+            prefetch: false,
+        }
+    }
+}
+
+/// A lane of a node (`node · width + lane`), or none.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) struct LaneRef(u32);
 
-/// What a BVH2 node folded into a 4-wide node (no lane of its own) maps to.
+/// What a BVH2 node folded into a wide node (no lane of its own) maps to.
 const NO_LANE: LaneRef = LaneRef(u32::MAX);
 
-impl LaneRef {
-    fn new(node: usize, lane: usize) -> Self {
-        Self((node * 4 + lane) as u32)
-    }
-
-    fn get(self) -> (usize, usize) {
-        (self.0 as usize / 4, self.0 as usize % 4)
-    }
-}
-
-/// One inner node: the boxes of its (up to) four children, structure of
-/// arrays so that one `Vec4` operation handles all four, and what each child
-/// is. 128 bytes.
+/// One inner node: the boxes of its (up to) `4·C` children, structure of
+/// arrays so that one `Vec4` operation handles four, and what each child
+/// is. 128 bytes for four children, 256 for eight.
 #[derive(Clone, Copy, Debug)]
 #[repr(align(64))]
-struct Node4 {
-    /// `bounds[axis][0]` holds the four children's minima along `axis`,
-    /// `bounds[axis][1]` their maxima. A missing child has the empty box
-    /// `min = +∞, max = −∞`, which no ray enters (see `BoxRay4::entries`).
-    bounds: [[Vec4; 2]; 3],
-    /// Inner child: its index in `nodes`; leaf: its first slot.
-    child: [u32; 4],
+struct Node<const C: usize> {
+    /// `bounds[axis][0][k]` holds the minima along `axis` of children
+    /// `4k..4k + 4`, `bounds[axis][1][k]` their maxima. A missing child has
+    /// the empty box `min = +∞, max = −∞`, which no ray enters (see
+    /// `BoxRays::entries`).
+    bounds: [[[Vec4; C]; 2]; 3],
+    /// Inner child: its index in `nodes`; leaf: its first slot (lane `l` is
+    /// `child[l / 4][l % 4]`).
+    child: [[u32; 4]; C],
     /// Leaf child: its slot count (≥ 1); inner or missing child: 0.
-    count: [u32; 4],
+    count: [[u32; 4]; C],
 }
 
-impl Node4 {
-    /// A node with four missing children (the collapse fills lanes in).
+impl<const C: usize> Node<C> {
+    /// Children per node.
+    const WIDTH: usize = 4 * C;
+
+    /// A node with no children (the collapse fills lanes in).
     const EMPTY: Self = Self {
-        bounds: [[Vec4::INFINITY, Vec4::NEG_INFINITY]; 3],
-        child: [0; 4],
-        count: [0; 4],
+        bounds: [[[Vec4::INFINITY; C], [Vec4::NEG_INFINITY; C]]; 3],
+        child: [[0; 4]; C],
+        count: [[0; 4]; C],
     };
 
     /// Stores child `lane`: its box (copied exactly, no rounding) and what
     /// it is.
     fn set_lane(&mut self, lane: usize, b: &ObvhsAabb, child: u32, count: u32) {
+        let (k, l) = (lane / 4, lane % 4);
         for axis in 0..3 {
-            self.bounds[axis][0][lane] = b.min[axis];
-            self.bounds[axis][1][lane] = b.max[axis];
+            self.bounds[axis][0][k][l] = b.min[axis];
+            self.bounds[axis][1][k][l] = b.max[axis];
         }
-        self.child[lane] = child;
-        self.count[lane] = count;
+        self.child[k][l] = child;
+        self.count[k][l] = count;
+    }
+
+    /// Child `lane`: what it is, `(child, count)` as the fields say.
+    #[inline(always)]
+    fn lane(&self, lane: usize) -> (u32, u32) {
+        (
+            self.child.as_flattened()[lane],
+            self.count.as_flattened()[lane],
+        )
+    }
+
+    /// Whether lane `lane` holds a child (its box is not the empty one).
+    #[cfg(test)]
+    fn is_used(&self, lane: usize) -> bool {
+        self.bounds[0][0][lane / 4][lane % 4] != f32::INFINITY
+    }
+
+    /// The box of child `lane`.
+    #[cfg(test)]
+    fn lane_box(&self, lane: usize) -> ObvhsAabb {
+        let (k, l) = (lane / 4, lane % 4);
+        let side = |m: usize| Vec3A::from_array([0, 1, 2].map(|a| self.bounds[a][m][k][l]));
+        ObvhsAabb::new(side(0), side(1))
     }
 }
 
 /// A [`BoxRay`] splatted for four boxes at once.
-struct BoxRay4 {
+struct BoxRays {
     /// Per axis, the origin's component in every lane.
     origin: [Vec4; 3],
     /// Per axis, the IEEE reciprocal of the direction's component.
@@ -280,7 +317,7 @@ struct BoxRay4 {
     negative: [bool; 3],
 }
 
-impl BoxRay4 {
+impl BoxRays {
     /// Splats each component of `ray` across four lanes (exact copies: the
     /// lane test rounds exactly like the scalar one).
     fn new(ray: &BoxRay) -> Self {
@@ -295,8 +332,9 @@ impl BoxRay4 {
     /// Lane by lane the same test as [`BoxRay::entry`] (the same rounded
     /// operations, so the same verdicts and entry values; only the sign of a
     /// zero entry may differ, as `max(−0, +0)` depends on operand order):
-    /// the entry distances, and the mask of the lanes the ray enters within
-    /// `[t_min, t_max]`.
+    /// the entry distances of the node's children, four to a `Vec4`, and the
+    /// mask of the lanes the ray enters within `[t_min, t_max]` (bit `l`
+    /// for lane `l`).
     ///
     /// Numerics, per axis `a` and lane:
     /// - `(plane − o)·(1/d)`: IEEE reciprocal, `1/±0 = ±∞`, so an
@@ -317,19 +355,23 @@ impl BoxRay4 {
     /// - Ties are kept: `entry ≤ exit` admits a box whose entry equals
     ///   `t_max`.
     #[inline(always)]
-    fn entries(&self, node: &Node4, t_min: Vec4, t_max: f32) -> (Vec4, u32) {
-        let mut entry = t_min;
-        let mut exit = Vec4::splat(t_max);
-        for a in 0..3 {
-            let neg = self.negative[a];
-            let near = node.bounds[a][neg as usize];
-            let far = node.bounds[a][!neg as usize];
-            let t_near = (near - self.origin[a]) * self.inv_dir[a];
-            let t_far = (far - self.origin[a]) * self.inv_dir[a] * EXIT_SLACK;
-            entry = t_near.max(entry);
-            exit = t_far.min(exit);
+    fn entries<const C: usize>(&self, node: &Node<C>, t_min: Vec4, t_max: f32) -> ([Vec4; C], u32) {
+        let mut entries = [t_min; C];
+        let mut mask = 0;
+        for (k, entry) in entries.iter_mut().enumerate() {
+            let mut exit = Vec4::splat(t_max);
+            for a in 0..3 {
+                let neg = self.negative[a];
+                let near = node.bounds[a][neg as usize][k];
+                let far = node.bounds[a][!neg as usize][k];
+                let t_near = (near - self.origin[a]) * self.inv_dir[a];
+                let t_far = (far - self.origin[a]) * self.inv_dir[a] * EXIT_SLACK;
+                *entry = t_near.max(*entry);
+                exit = t_far.min(exit);
+            }
+            mask |= entry.cmple(exit).bitmask() << (4 * k);
         }
-        (entry, entry.cmple(exit).bitmask())
+        (entries, mask)
     }
 }
 
@@ -377,10 +419,13 @@ struct Pending {
     t: f32,
 }
 
-impl Bvh4 {
-    /// Collapses `bvh` into a 4-wide tree: each node takes its BVH2 node's
+impl<const C: usize> Bvh<C> {
+    /// Children per node.
+    const WIDTH: usize = Node::<C>::WIDTH;
+
+    /// Collapses `bvh` into a wide tree: each node takes its BVH2 node's
     /// two children, then repeatedly replaces the inner child of largest
-    /// surface area by its two children while fewer than four (the usual
+    /// surface area by its two children while fewer than `4·C` (the usual
     /// SAH-friendly collapse: big boxes are the ones rays enter most).
     /// Children boxes are the BVH2's, copied exactly, so every box still
     /// holds its primitives and the traversal stays conservative.
@@ -388,16 +433,17 @@ impl Bvh4 {
         Self::collapse_with_lanes(bvh).0
     }
 
-    /// [`Bvh4::collapse`], also returning for each BVH2 node the lane that
-    /// holds its box (for [`Bvh4::refit_lane`]).
+    /// [`Bvh::collapse`], also returning for each BVH2 node the lane that
+    /// holds its box (for [`Bvh::refit_lane`]).
     pub(crate) fn collapse_with_lanes(bvh: &Bvh2) -> (Self, Vec<LaneRef>) {
+        const { assert!(C == 1 || C == 2, "4 or 8 children") };
         let src = &bvh.nodes;
         if src.is_empty() {
             return (Self::default(), Vec::new());
         }
         let mut lane_of = vec![NO_LANE; src.len()];
-        let mut nodes = vec![Node4::EMPTY];
-        // (BVH2 node, BVH4 node it becomes, its depth): explicit work list,
+        let mut nodes = vec![Node::EMPTY];
+        // (BVH2 node, wide node it becomes, its depth): explicit work list,
         // no recursion, whatever the tree's depth.
         let mut work = vec![(0usize, 0usize, 1usize)];
         let mut deepest = 1;
@@ -405,7 +451,7 @@ impl Bvh4 {
             deepest = deepest.max(d);
             // The BVH2 nodes that become this node's lanes (no allocation:
             // collapses run once per build and once per top-level insertion).
-            let mut lanes = [0usize; 4];
+            let mut lanes = [0usize; 8];
             let mut used = if src[n2].is_leaf() {
                 lanes[0] = n2; // a one-leaf tree: the root holds the leaf
                 1
@@ -414,7 +460,7 @@ impl Bvh4 {
                 lanes[..2].copy_from_slice(&[first, first + 1]);
                 2
             };
-            while used < 4 {
+            while used < Self::WIDTH {
                 let widest = lanes[..used]
                     .iter()
                     .enumerate()
@@ -434,26 +480,27 @@ impl Bvh4 {
             }
             for (lane, &c) in lanes[..used].iter().enumerate() {
                 let node = &src[c];
-                lane_of[c] = LaneRef::new(n4, lane);
+                lane_of[c] = LaneRef((n4 * Self::WIDTH + lane) as u32);
                 if node.is_leaf() {
                     nodes[n4].set_lane(lane, node.aabb(), node.first_index, node.prim_count);
                 } else {
                     let index = nodes.len();
-                    nodes.push(Node4::EMPTY);
+                    nodes.push(Node::EMPTY);
                     nodes[n4].set_lane(lane, node.aabb(), index as u32, 0);
                     work.push((c, index, d + 1));
                 }
             }
         }
-        // Each inner node visited pushes at most 4 children and the next
-        // node is popped from them, so along a root-to-leaf path of
-        // `deepest` inner nodes the stack never exceeds 3·deepest + 1.
-        let bvh4 = Self {
+        // Each inner node visited pushes at most `width` children and the
+        // next node is popped from them, so along a root-to-leaf path of
+        // `deepest` inner nodes the stack never exceeds
+        // (width − 1)·deepest + 1.
+        let bvh = Self {
             nodes,
-            stack_bound: 3 * deepest + 1,
+            stack_bound: (Self::WIDTH - 1) * deepest + 1,
             prefetch: true,
         };
-        (bvh4, lane_of)
+        (bvh, lane_of)
     }
 
     /// Prefetches children only when the nodes and `leaf_bytes` (what the
@@ -469,9 +516,9 @@ impl Bvh4 {
     /// Every leaf's slot range `(first, count)`, in node order.
     pub(crate) fn leaf_ranges(&self) -> impl Iterator<Item = (u32, u32)> + '_ {
         self.nodes.iter().flat_map(|n| {
-            (0..4)
-                .filter(|&lane| n.count[lane] > 0)
-                .map(|lane| (n.child[lane], n.count[lane]))
+            (0..Self::WIDTH)
+                .map(|lane| n.lane(lane))
+                .filter(|&(_, count)| count > 0)
         })
     }
 
@@ -479,24 +526,24 @@ impl Bvh4 {
     /// count)` (a range of whatever the caller's leaves index; `count ≥ 1`).
     pub(crate) fn remap_leaves(&mut self, f: impl Fn(u32, u32) -> (u32, u32)) {
         for node in &mut self.nodes {
-            for lane in 0..4 {
-                if node.count[lane] > 0 {
-                    let (first, count) = f(node.child[lane], node.count[lane]);
-                    debug_assert!(count > 0);
-                    (node.child[lane], node.count[lane]) = (first, count);
+            let lanes = node.child.as_flattened_mut().iter_mut();
+            for (child, count) in lanes.zip(node.count.as_flattened_mut()) {
+                if *count > 0 {
+                    (*child, *count) = f(*child, *count);
+                    debug_assert!(*count > 0);
                 }
             }
         }
     }
 
     /// Sets the box of `lane` (a BVH2 node's lane from
-    /// [`Bvh4::collapse_with_lanes`]; nothing for a node without one): after
+    /// [`Bvh::collapse_with_lanes`]; nothing for a node without one): after
     /// a refit of the BVH2, doing this for every node refitted keeps the two
     /// trees' boxes equal.
     pub(crate) fn refit_lane(&mut self, lane: LaneRef, b: &ObvhsAabb) {
         if lane != NO_LANE {
-            let (node, lane) = lane.get();
-            let (child, count) = (self.nodes[node].child[lane], self.nodes[node].count[lane]);
+            let (node, lane) = (lane.0 as usize / Self::WIDTH, lane.0 as usize % Self::WIDTH);
+            let (child, count) = self.nodes[node].lane(lane);
             self.nodes[node].set_lane(lane, b, child, count);
         }
     }
@@ -510,27 +557,22 @@ impl Bvh4 {
         &self,
         leaf_box: &impl Fn(u32, u32) -> ObvhsAabb,
     ) -> Result<(), String> {
-        fn held(
-            bvh: &Bvh4,
+        fn held<const C: usize>(
+            bvh: &Bvh<C>,
             n: usize,
             leaf_box: &impl Fn(u32, u32) -> ObvhsAabb,
         ) -> Result<ObvhsAabb, String> {
             let node = &bvh.nodes[n];
             let mut all = ObvhsAabb::empty();
-            for lane in 0..4 {
-                let inner = || held(bvh, node.child[lane] as usize, leaf_box);
-                let b = match node.count[lane] {
-                    0 if node.bounds[0][0][lane] == f32::INFINITY => continue,
-                    0 => inner()?,
-                    count => leaf_box(node.child[lane], count),
+            for lane in 0..Bvh::<C>::WIDTH {
+                let (child, count) = node.lane(lane);
+                let b = match count {
+                    0 if !node.is_used(lane) => continue,
+                    0 => held(bvh, child as usize, leaf_box)?,
+                    count => leaf_box(child, count),
                 };
-                let (lo, hi) = (0..3).fold((true, true), |(lo, hi), a| {
-                    (
-                        lo && node.bounds[a][0][lane] <= b.min[a],
-                        hi && node.bounds[a][1][lane] >= b.max[a],
-                    )
-                });
-                if !(lo && hi) {
+                let lane_box = node.lane_box(lane);
+                if !(lane_box.min.cmple(b.min).all() && lane_box.max.cmpge(b.max).all()) {
                     return Err(format!("node {n} lane {lane} does not hold {b:?}"));
                 }
                 all = all.union(&b);
@@ -574,11 +616,12 @@ impl Bvh4 {
         if nodes.is_empty() {
             return ControlFlow::Continue(());
         }
-        let ray = BoxRay4::new(ray);
+        let ray = BoxRays::new(ray);
         let t_min4 = Vec4::splat(t_min);
         // Left uninitialised (zeroing it cost more than a node test per
         // traversal, callgrind). Bound: `stack_bound ≤ INLINE`
-        // for trees up to 31 levels of 4-wide nodes, else on the heap.
+        // for trees up to 31 levels of 4-wide nodes (13 of 8-wide), else on
+        // the heap.
         const INLINE: usize = 96;
         let mut inline = [const { MaybeUninit::<Pending>::uninit() }; INLINE];
         let mut heap = Vec::new();
@@ -592,14 +635,14 @@ impl Bvh4 {
         let mut current = 0usize;
         loop {
             let node = &nodes[current];
-            let (entry, mask) = ray.entries(node, t_min4, *t_max);
+            let (entries, mask) = ray.entries(node, t_min4, *t_max);
             if mask != 0 {
                 if self.prefetch && mask & (mask - 1) != 0 {
                     let mut m = mask;
                     while m != 0 {
                         let lane = m.trailing_zeros() as usize;
                         m &= m - 1;
-                        let (child, count) = (node.child[lane], node.count[lane]);
+                        let (child, count) = node.lane(lane);
                         if count == 0 {
                             prefetch(std::slice::from_ref(&nodes[child as usize]));
                         } else {
@@ -607,11 +650,15 @@ impl Bvh4 {
                         }
                     }
                 }
-                let entry = entry.to_array();
-                let pending = |lane: u32| Pending {
-                    child: node.child[lane as usize],
-                    count: node.count[lane as usize],
-                    t: entry[lane as usize],
+                let entries = entries.map(|e| e.to_array());
+                let entry = entries.as_flattened();
+                let pending = |lane: u32| {
+                    let (child, count) = node.lane(lane as usize);
+                    Pending {
+                        child,
+                        count,
+                        t: entry[lane as usize],
+                    }
                 };
                 let first = mask.trailing_zeros();
                 let rest = mask & (mask - 1);
@@ -628,7 +675,7 @@ impl Bvh4 {
                     len += 1;
                     near
                 } else {
-                    // Three or four: insertion sort into the stack so that
+                    // Three or more: insertion sort into the stack so that
                     // `stack[base..len]` is in decreasing entry order, then
                     // take the top (the nearest).
                     let base = len;
@@ -798,17 +845,18 @@ mod tests {
         }
     }
 
-    #[test]
-    fn four_lane_test_equals_the_scalar_slab_test() {
+    /// The wide slab test against the scalar one, lane by lane, on a node
+    /// of `4·C` random boxes.
+    fn wide_test_equals_the_scalar_slab_test<const C: usize>() {
         // The oracle is `BoxRay::entry`, tested above on the faces and
         // ranges; the lane test must give the same verdict and the same
         // entry for every lane, including 0·∞ lanes (origins on the
         // grid of box planes with zero direction components).
         let mut rng = crate::rng::SplitMix64::new(11);
         let (mut entered, mut missed, mut zero_lanes) = (0, 0, 0);
-        for _ in 0..20_000 {
-            let boxes = [0; 4].map(|_| random_box(&mut rng));
-            let mut node = Node4::EMPTY;
+        for _ in 0..20_000 / C {
+            let boxes: Vec<ObvhsAabb> = (0..4 * C).map(|_| random_box(&mut rng)).collect();
+            let mut node = Node::<C>::EMPTY;
             for (lane, b) in boxes.iter().enumerate() {
                 node.set_lane(lane, b, 0, 1);
             }
@@ -826,13 +874,13 @@ mod tests {
             let ray = BoxRay::new(o, d);
             let t_min = [0.0, -f32::INFINITY, 0.5][(rng.next_f32() * 3.0) as usize];
             let t_max = [f32::INFINITY, 3.0, t_min][(rng.next_f32() * 3.0) as usize];
-            let (entry, mask) = BoxRay4::new(&ray).entries(&node, Vec4::splat(t_min), t_max);
+            let (entries, mask) = BoxRays::new(&ray).entries(&node, Vec4::splat(t_min), t_max);
             for (lane, b) in boxes.iter().enumerate() {
                 let scalar = ray.entry(b, t_min, t_max);
                 assert_eq!(mask >> lane & 1 == 1, scalar.is_some(), "{b:?} {ray:?}");
                 if let Some(t) = scalar {
                     // Equal values (±0 may differ: `max(−0, +0)` is order-dependent).
-                    assert_eq!(entry[lane], t);
+                    assert_eq!(entries[lane / 4][lane % 4], t);
                     entered += 1;
                 } else {
                     missed += 1;
@@ -840,9 +888,19 @@ mod tests {
             }
         }
         assert!(
-            entered > 5_000 && missed > 5_000 && zero_lanes > 1_000,
+            entered > 5_000 && missed > 5_000 && zero_lanes > 1_000 / C as u32,
             "{entered} {missed} {zero_lanes}"
         );
+    }
+
+    #[test]
+    fn four_lane_test_equals_the_scalar_slab_test() {
+        wide_test_equals_the_scalar_slab_test::<1>();
+    }
+
+    #[test]
+    fn eight_lane_test_equals_the_scalar_slab_test() {
+        wide_test_equals_the_scalar_slab_test::<2>();
     }
 
     #[test]
@@ -857,9 +915,13 @@ mod tests {
                         continue;
                     }
                     for o in [Vec3A::ZERO, Vec3A::splat(-1e30), Vec3A::splat(3.0)] {
-                        let ray = BoxRay4::new(&BoxRay::new(o, d));
+                        let ray = BoxRays::new(&BoxRay::new(o, d));
                         for (t_min, t_max) in ranges {
-                            let (_, mask) = ray.entries(&Node4::EMPTY, Vec4::splat(t_min), t_max);
+                            let (_, mask) =
+                                ray.entries(&Node::<1>::EMPTY, Vec4::splat(t_min), t_max);
+                            assert_eq!(mask, 0, "{o} {d} [{t_min}, {t_max}]");
+                            let (_, mask) =
+                                ray.entries(&Node::<2>::EMPTY, Vec4::splat(t_min), t_max);
                             assert_eq!(mask, 0, "{o} {d} [{t_min}, {t_max}]");
                         }
                     }
@@ -887,8 +949,9 @@ mod tests {
         (tris, bvh)
     }
 
-    #[test]
-    fn collapse_keeps_every_leaf_once_with_its_box() {
+    /// The collapse into `4·C`-wide nodes keeps every BVH2 leaf once, with
+    /// its box, and references every inner node once.
+    fn collapse_keeps_every_leaf_once_with_its_box<const C: usize>() {
         for (n, preset) in [
             (1, BvhPreset::Medium),
             (3, BvhPreset::Fastest),
@@ -896,38 +959,33 @@ mod tests {
             (2000, BvhPreset::Fastest),
         ] {
             let (_, bvh2) = soup(n, preset);
-            let bvh4 = Bvh4::collapse(&bvh2);
+            let wide = Bvh::<C>::collapse(&bvh2);
             let mut leaves2: Vec<_> = bvh2
                 .nodes
                 .iter()
                 .filter(|n| n.is_leaf())
                 .map(|n| (n.first_index, n.prim_count, *n.aabb()))
                 .collect();
-            let mut leaves4 = Vec::new();
-            let mut inner_refs = vec![0; bvh4.nodes.len()];
-            for node in &bvh4.nodes {
-                let used = (0..4)
-                    .filter(|&l| node.bounds[0][0][l] != f32::INFINITY)
-                    .count();
-                // Full nodes except where the BVH2 ran out of inner children.
-                assert!(used >= 2 || bvh4.nodes.len() == 1, "{used} children");
+            let mut leaves = Vec::new();
+            let mut inner_refs = vec![0; wide.nodes.len()];
+            for node in &wide.nodes {
+                let used = (0..4 * C).filter(|&l| node.is_used(l)).count();
+                // Used lanes come first, and a node has at least two children
+                // unless it is the root of a one-leaf tree.
+                assert!((0..used).all(|l| node.is_used(l)));
+                assert!(used >= 2 || wide.nodes.len() == 1, "{used} children");
+                // The collapse stops short of full only when every child is
+                // a leaf (nothing left to open).
+                assert!(
+                    used == 4 * C || (0..used).all(|l| node.lane(l).1 > 0),
+                    "{used} children, an inner one among them"
+                );
                 for lane in 0..used {
-                    let b = ObvhsAabb::new(
-                        Vec3A::new(
-                            node.bounds[0][0][lane],
-                            node.bounds[1][0][lane],
-                            node.bounds[2][0][lane],
-                        ),
-                        Vec3A::new(
-                            node.bounds[0][1][lane],
-                            node.bounds[1][1][lane],
-                            node.bounds[2][1][lane],
-                        ),
-                    );
-                    if node.count[lane] == 0 {
-                        inner_refs[node.child[lane] as usize] += 1;
+                    let (child, count) = node.lane(lane);
+                    if count == 0 {
+                        inner_refs[child as usize] += 1;
                     } else {
-                        leaves4.push((node.child[lane], node.count[lane], b));
+                        leaves.push((child, count, node.lane_box(lane)));
                     }
                 }
             }
@@ -936,9 +994,9 @@ mod tests {
             assert!(inner_refs[1..].iter().all(|&r| r == 1));
             let key = |l: &(u32, u32, ObvhsAabb)| (l.0, l.1);
             leaves2.sort_by_key(key);
-            leaves4.sort_by_key(key);
-            assert_eq!(leaves2.len(), leaves4.len(), "{n} {preset:?}");
-            for (a, b) in leaves2.iter().zip(&leaves4) {
+            leaves.sort_by_key(key);
+            assert_eq!(leaves2.len(), leaves.len(), "{n} {preset:?}");
+            for (a, b) in leaves2.iter().zip(&leaves) {
                 assert_eq!((a.0, a.1), (b.0, b.1));
                 assert!(a.2.min == b.2.min && a.2.max == b.2.max);
             }
@@ -946,13 +1004,24 @@ mod tests {
     }
 
     #[test]
-    fn traversal_opens_every_leaf_whose_box_the_ray_enters_once_nearest_first() {
+    fn collapse_into_four_keeps_every_leaf_once_with_its_box() {
+        collapse_keeps_every_leaf_once_with_its_box::<1>();
+    }
+
+    #[test]
+    fn collapse_into_eight_keeps_every_leaf_once_with_its_box() {
+        collapse_keeps_every_leaf_once_with_its_box::<2>();
+    }
+
+    /// The traversal of a `4·C`-wide tree against the scalar slab test on
+    /// every leaf box.
+    fn traversal_opens_every_leaf_whose_box_the_ray_enters_once_nearest_first<const C: usize>() {
         // Oracle: the scalar slab test on each BVH2 leaf box. Every leaf it
         // enters must be visited exactly once (ancestor boxes hold their
         // leaves, so a conservative test never culls one); and with `t_max`
         // shrunk to each leaf's entry, nothing farther is visited after.
         let (_, bvh2) = soup(3000, BvhPreset::Medium);
-        let bvh4 = Bvh4::collapse(&bvh2);
+        let wide = Bvh::<C>::collapse(&bvh2);
         let leaf_of_slot: Vec<_> = {
             let mut v = vec![usize::MAX; bvh2.primitive_indices.len()];
             for (i, n) in bvh2.nodes.iter().enumerate().filter(|(_, n)| n.is_leaf()) {
@@ -967,7 +1036,7 @@ mod tests {
             let o = Vec3A::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 30.0 - 10.0;
             let ray = BoxRay::new(o, random_direction(&mut rng));
             let mut seen = vec![0u32; bvh2.primitive_indices.len()];
-            let _ = bvh4.traverse(
+            let _ = wide.traverse(
                 &ray,
                 0.0,
                 &mut f32::INFINITY.clone(),
@@ -993,7 +1062,7 @@ mod tests {
                 .filter_map(|&l| ray.entry(bvh2.nodes[l].aabb(), 0.0, f32::INFINITY))
                 .fold(f32::INFINITY, f32::min);
             let mut t_max = f32::INFINITY;
-            let _ = bvh4.traverse(
+            let _ = wide.traverse(
                 &ray,
                 0.0,
                 &mut t_max,
@@ -1008,5 +1077,15 @@ mod tests {
             );
             assert_eq!(t_max, nearest);
         }
+    }
+
+    #[test]
+    fn four_wide_traversal_opens_every_entered_leaf_once_nearest_first() {
+        traversal_opens_every_leaf_whose_box_the_ray_enters_once_nearest_first::<1>();
+    }
+
+    #[test]
+    fn eight_wide_traversal_opens_every_entered_leaf_once_nearest_first() {
+        traversal_opens_every_leaf_whose_box_the_ray_enters_once_nearest_first::<2>();
     }
 }

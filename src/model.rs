@@ -8,18 +8,18 @@ use glam::{Vec3, Vec3A, Vec4};
 use obvhs::triangle::Triangle;
 
 use crate::bounds::{Aabb, BoundingSphere};
-use crate::bvh::{self, BoxRay, Bvh4, BvhPreset};
+use crate::bvh::{self, BoxRay, Bvh8, BvhPreset};
 use crate::mesh::Mesh;
 use crate::tangent::TangentMethod;
 use crate::triangle::{self, PacketHits, RayLanes, ShearedLanes, TriangleHit, TrianglePacket};
 
 /// A mesh ready for queries: the mesh behind an `Arc` (never copied per
-/// instance), a 4-wide BVH over its triangles (built by obvhs as a BVH2,
+/// instance), an 8-wide BVH over its triangles (built by obvhs as a BVH2,
 /// then collapsed), the triangle corners laid out in BVH leaf order, four
 /// to a packet, for the 4-wide kernels, and a padded bounding sphere.
 pub struct Model {
     mesh: Arc<Mesh>,
-    bvh: Bvh4,
+    bvh: Bvh8,
     /// Mesh triangle of each leaf slot (the BVH2's `primitive_indices`).
     primitive_indices: Vec<u32>,
     /// Triangle corners in leaf order, four slots to a packet: slot `i` is
@@ -100,7 +100,7 @@ fn packing_order(mut leaves: Vec<(u32, u32)>) -> Vec<(u32, u32)> {
 
 /// The slots of `slots` (mesh triangles) laid out leaf by leaf in
 /// [`packing_order`], and `bvh`'s leaves pointed at their new ranges.
-fn packed_slots(bvh: &mut Bvh4, slots: &[u32]) -> Vec<u32> {
+fn packed_slots(bvh: &mut Bvh8, slots: &[u32]) -> Vec<u32> {
     let mut new_first = vec![0; slots.len()];
     let mut packed = Vec::with_capacity(slots.len());
     for (first, count) in packing_order(bvh.leaf_ranges().collect()) {
@@ -115,7 +115,7 @@ impl std::fmt::Debug for Model {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Model")
             .field("triangles", &self.mesh.triangles().len())
-            .field("bvh4_nodes", &self.bvh.len())
+            .field("bvh8_nodes", &self.bvh.len())
             .field("sphere", &self.sphere)
             .finish()
     }
@@ -139,7 +139,7 @@ impl Model {
         let bvh2 = bvh::build_triangles(&tris, preset);
         // The BVH2's nodes are dropped after the collapse: only its leaf
         // order (`primitive_indices`) is kept.
-        let mut bvh = Bvh4::collapse(&bvh2);
+        let mut bvh = Bvh8::collapse(&bvh2);
         let primitive_indices = packed_slots(&mut bvh, &bvh2.primitive_indices);
         let packets: Vec<TrianglePacket> = primitive_indices
             .chunks(4)

@@ -268,7 +268,7 @@ impl Scene {
         let origin = Vec3A::from(ray.origin);
         let direction = Vec3A::from(ray.direction);
         let world_box_ray = BoxRay::new(origin, direction);
-        top.bvh4.traverse(
+        top.wide.traverse(
             &world_box_ray,
             t_min,
             &mut t_max,

@@ -11,7 +11,7 @@ use obvhs::{bvh2::builder::build_bvh2, bvh2::Bvh2, ploc::PlocSearchDistance, Bvh
 use thiserror::Error;
 
 use crate::bounds::{Aabb, BoundingSphere};
-use crate::bvh::{self, to_obvhs, Bvh4, LaneRef};
+use crate::bvh::{self, to_obvhs, Bvh8, LaneRef};
 use crate::model::Model;
 
 /// Index of a model in its [`Scene`].
@@ -145,14 +145,14 @@ pub(crate) struct TopLevel {
     /// obvhs's tree, kept for refits and insertions (obvhs keeps its
     /// `parents` and `primitives_to_nodes` valid through both).
     bvh: Bvh2,
-    /// Its 4-wide collapse, which queries walk (FACTS: one 4-wide node test
-    /// does the work of about three BVH2 visits, and the chain of dependent
-    /// node loads is half as long).
-    pub bvh4: Bvh4,
-    /// The lane of `bvh4` holding each BVH2 node's box.
+    /// Its 8-wide collapse, which queries walk (FACTS: one 4-wide node test
+    /// does the work of about three BVH2 visits; eight-wide nodes shorten
+    /// the chain of dependent node loads again: README).
+    pub wide: Bvh8,
+    /// The lane of `wide` holding each BVH2 node's box.
     lane_of: Vec<LaneRef>,
     /// The instances of every group, groups in leaf-slot order; the leaves
-    /// of `bvh4` are ranges of this list (not of slots), so a query goes
+    /// of `wide` are ranges of this list (not of slots), so a query goes
     /// from a leaf straight to its instances: two dependent cache misses
     /// fewer per leaf than through `primitive_indices` and a group table
     /// (10^5 instances: 1,158 → 1,015 ns per pick, medians of 7 runs).
@@ -198,7 +198,7 @@ impl std::fmt::Debug for TopLevel {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("TopLevel")
             .field("groups", &self.group_box.len())
-            .field("bvh4_nodes", &self.bvh4.len())
+            .field("bvh8_nodes", &self.wide.len())
             .finish()
     }
 }
@@ -249,7 +249,7 @@ impl TopLevel {
         };
         let mut top = Self {
             bvh,
-            bvh4: Bvh4::default(),
+            wide: Bvh8::default(),
             lane_of: Vec::new(),
             members: Vec::new(),
             group_start,
@@ -263,7 +263,7 @@ impl TopLevel {
         top
     }
 
-    /// Everything queries read, from the BVH2 and the groups: the 4-wide
+    /// Everything queries read, from the BVH2 and the groups: the 8-wide
     /// tree, the lanes of the BVH2's nodes, and the members in leaf order.
     /// O(n), a few per cent of a build.
     fn collapse(&mut self) {
@@ -277,19 +277,19 @@ impl TopLevel {
             self.members.extend(&self.group_list[range]);
             slot_start.push(self.members.len() as u32);
         }
-        let (mut bvh4, lane_of) = Bvh4::collapse_with_lanes(&self.bvh);
-        bvh4.remap_leaves(|first, count| {
+        let (mut wide, lane_of) = Bvh8::collapse_with_lanes(&self.bvh);
+        wide.remap_leaves(|first, count| {
             let start = slot_start[first as usize];
             (start, slot_start[(first + count) as usize] - start)
         });
         // What a walk of the tree leads to: its nodes, the member list and
         // the instance records.
         let reached = self.members.len() * (4 + std::mem::size_of::<Instance>());
-        self.bvh4 = bvh4.prefetch_when(reached);
+        self.wide = wide.prefetch_when(reached);
         self.lane_of = lane_of;
     }
 
-    /// The instances of a leaf of `bvh4`, from its range `(first, count)`.
+    /// The instances of a leaf of `wide`, from its range `(first, count)`.
     pub fn members(&self, first: u32, count: u32) -> &[u32] {
         &self.members[first as usize..(first + count) as usize]
     }
@@ -345,7 +345,7 @@ impl TopLevel {
             .map(|s| self.group_box[self.bvh.primitive_indices[s as usize] as usize])
             .fold(Aabb::EMPTY, Aabb::union);
         self.bvh.nodes[node].set_aabb(to_obvhs(leaf_box));
-        self.bvh4
+        self.wide
             .refit_lane(self.lane_of[node], self.bvh.nodes[node].aabb());
         while node != 0 {
             node = self.bvh.parents[node] as usize;
@@ -354,7 +354,7 @@ impl TopLevel {
                 .aabb()
                 .union(self.bvh.nodes[first + 1].aabb());
             self.bvh.nodes[node].set_aabb(u);
-            self.bvh4.refit_lane(self.lane_of[node], &u);
+            self.wide.refit_lane(self.lane_of[node], &u);
         }
         self.edits += 1;
         true
@@ -547,7 +547,7 @@ mod tests {
     }
 
     /// The property traversal needs of the built top level: every lane of
-    /// the 4-wide tree holds the world boxes of the instances beneath it,
+    /// the 8-wide tree holds the world boxes of the instances beneath it,
     /// recomputed from the instances (not from either tree).
     fn lanes_hold_their_instances(scene: &Scene) -> Result<(), String> {
         let top = scene.top.get().ok_or("no top level")?;
@@ -559,7 +559,7 @@ mod tests {
                 .fold(Aabb::EMPTY, Aabb::union);
             to_obvhs(b)
         };
-        top.bvh4.check_holds_leaves(&leaf_box)
+        top.wide.check_holds_leaves(&leaf_box)
     }
 
     #[test]
@@ -675,7 +675,7 @@ mod tests {
     }
 
     /// Refits change the BVH2's boxes in place and copy each into the lane
-    /// of the 4-wide tree queries walk; after every move each lane must
+    /// of the 8-wide tree queries walk; after every move each lane must
     /// still hold the world boxes of all instances beneath it (recomputed
     /// from the instances, not from either tree).
     #[test]
