@@ -336,10 +336,23 @@ fn robust_length(v: Vec3) -> f32 {
 }
 
 /// `tangent` made unit and perpendicular to the unit `n`, or `None` when it
-/// is zero, not finite, or within [`GRAM_SCHMIDT_EPS`] of `±n`. Projects
-/// twice ("twice is enough", Kahan–Parlett) so `|n·t|` ends at rounding level
-/// even when the first projection cancelled most of the vector.
+/// is zero, not finite, or within [`GRAM_SCHMIDT_EPS`] of `±n`.
+///
+/// One projection when it keeps more than `1/√2` of the tangent's length
+/// (Kahan–Parlett: then `|n·t|` is already at rounding level) and `|t|²` is
+/// safe from overflow and underflow: one square root and one division, the
+/// common case. Otherwise the tangent is normalised first and projected
+/// twice ("twice is enough"), so `|n·t|` ends at rounding level even when
+/// the first projection cancelled most of the vector.
 fn gram_schmidt(n: Vec3, tangent: Vec3) -> Option<Vec3> {
+    let l2 = tangent.length_squared();
+    if (1e-30..=1e30).contains(&l2) {
+        let p = tangent - n * n.dot(tangent);
+        let p2 = p.length_squared();
+        if p2 > 0.5 * l2 {
+            return Some(p / p2.sqrt());
+        }
+    }
     let t = unit(tangent)?;
     let p = t - n * n.dot(t);
     let len = p.length();

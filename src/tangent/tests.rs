@@ -731,3 +731,50 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn gram_schmidt_is_orthonormal_on_both_paths_against_f64() {
+    // Oracle: the projection in f64. Tangents from 89.99° to 0.06° off the
+    // normal, lengths 1e-20..1e20: the one-projection path (more than 1/√2
+    // kept) and the normalise-and-project-twice path must both leave
+    // `|n·t|` at rounding level and agree with f64 in direction.
+    let mut rng = crate::rng::SplitMix64::new(23);
+    let mut dir = || {
+        let v = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0 - 1.0;
+        v.normalize_or(Vec3::X)
+    };
+    let (mut one, mut twice) = (0, 0);
+    for case in 0..20_000 {
+        let n = dir();
+        let off = dir()
+            .reject_from(n)
+            .normalize_or(n.any_orthonormal_pair().0);
+        let angle: f32 = [1.5707, 1.2, 0.785, 0.7, 0.3, 1e-2, 2e-3][case % 7];
+        let scale = [1e-20f32, 1e-3, 1.0, 7.0, 1e20][case % 5];
+        let tangent = (off * angle.sin() + n * angle.cos()) * scale;
+        let Some(t) = gram_schmidt(n, tangent) else {
+            panic!("case {case}: {n} {tangent}");
+        };
+        let (nd, td) = (n.as_dvec3(), tangent.as_dvec3());
+        let expected = (td - nd * nd.dot(td)).normalize();
+        let l2 = tangent.length_squared();
+        if (1e-30..=1e30).contains(&l2)
+            && (tangent - n * n.dot(tangent)).length_squared() > 0.5 * l2
+        {
+            one += 1;
+        } else {
+            twice += 1;
+        }
+        assert!(
+            (t.length() - 1.0).abs() < 1e-6,
+            "case {case}: |t| = {}",
+            t.length()
+        );
+        assert!(n.dot(t).abs() < 1e-6, "case {case}: n·t = {}", n.dot(t));
+        assert!(
+            t.as_dvec3().angle_between(expected) < 1e-3,
+            "case {case}: {t} against {expected}"
+        );
+    }
+    assert!(one > 3_000 && twice > 3_000, "{one} {twice}");
+}
