@@ -375,31 +375,25 @@ impl BoxRays {
     }
 }
 
-/// Asks the cache for the lines holding `items` (at most `MAX_LINES` of
-/// them) without waiting: the traversal names every child it will visit
-/// before it visits the first, so their loads overlap instead of queueing.
-/// A hint: no effect on results, and a no-op off x86-64.
+/// Asks the cache for the `lines` 64-byte lines from `start` without
+/// waiting: the traversal names every child it will visit before it visits
+/// the first, so their loads overlap instead of queueing. A fixed count of
+/// lines from a pointer, with no loop and no bounds check (callgrind: the
+/// slice-walking version cost 386 instructions per pick on a 1e5-triangle
+/// model, this one ~150). A hint: no effect on results whatever the
+/// address (a pointer past the end is never dereferenced), and a no-op off
+/// x86-64.
 #[inline(always)]
-pub(crate) fn prefetch<T>(items: &[T]) {
+pub(crate) fn prefetch<T>(start: *const T, lines: usize) {
     #[cfg(target_arch = "x86_64")]
-    {
+    for line in 0..lines {
         use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        const LINE: usize = 64;
-        const MAX_LINES: usize = 4;
-        let start = items.as_ptr() as usize;
-        let end = start + std::mem::size_of_val(items);
-        let mut line = start & !(LINE - 1);
-        for _ in 0..MAX_LINES {
-            if line >= end {
-                break;
-            }
-            // SAFETY: prefetching never faults, whatever the address.
-            unsafe { _mm_prefetch::<_MM_HINT_T0>(line as *const i8) };
-            line += LINE;
-        }
+        let at = start.cast::<i8>().wrapping_add(64 * line);
+        // SAFETY: prefetching never faults, whatever the address.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(at) };
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = items;
+    let _ = (start, lines);
 }
 
 /// The size from which a tree's traversal prefetches: this machine's L2 per
@@ -505,9 +499,10 @@ impl<const C: usize> Bvh<C> {
 
     /// Prefetches children only when the nodes and `leaf_bytes` (what the
     /// leaves lead to) come to at least [`PREFETCH_BYTES`]. Measured per pick
-    /// without any prefetch: 2 % faster on a 1e3-triangle model (53 KB) and
-    /// on 100 instances of a 1e4-triangle one (0.57 MB), 8–9 % slower on
-    /// 1e5- and 1e6-triangle models (5–50 MB).
+    /// without any prefetch, with 4-wide nodes: 2 % faster on a
+    /// 1e3-triangle model (53 KB) and on 100 instances of a 1e4-triangle one
+    /// (0.57 MB), 8–9 % slower on 1e5- and 1e6-triangle models (5–50 MB);
+    /// with 8-wide nodes and the pointer prefetch, 5 % slower on those two.
     pub(crate) fn prefetch_when(mut self, leaf_bytes: usize) -> Self {
         self.prefetch = self.bytes() + leaf_bytes >= PREFETCH_BYTES;
         self
@@ -610,6 +605,26 @@ impl<const C: usize> Bvh<C> {
         t_min: f32,
         t_max: &mut f32,
         prefetch_leaf: impl Fn(u32, u32),
+        leaf: impl FnMut(u32, u32, &mut f32) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        // Two copies of the walk, so that the one without prefetching
+        // carries no test for it per child.
+        if self.prefetch {
+            self.walk::<true>(ray, t_min, t_max, prefetch_leaf, leaf)
+        } else {
+            self.walk::<false>(ray, t_min, t_max, prefetch_leaf, leaf)
+        }
+    }
+
+    /// [`Bvh::traverse`], prefetching the children it will visit when
+    /// `PREFETCH`.
+    #[inline(always)]
+    fn walk<const PREFETCH: bool>(
+        &self,
+        ray: &BoxRay,
+        t_min: f32,
+        t_max: &mut f32,
+        prefetch_leaf: impl Fn(u32, u32),
         mut leaf: impl FnMut(u32, u32, &mut f32) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let nodes = &self.nodes;
@@ -637,19 +652,6 @@ impl<const C: usize> Bvh<C> {
             let node = &nodes[current];
             let (entries, mask) = ray.entries(node, t_min4, *t_max);
             if mask != 0 {
-                if self.prefetch && mask & (mask - 1) != 0 {
-                    let mut m = mask;
-                    while m != 0 {
-                        let lane = m.trailing_zeros() as usize;
-                        m &= m - 1;
-                        let (child, count) = node.lane(lane);
-                        if count == 0 {
-                            prefetch(std::slice::from_ref(&nodes[child as usize]));
-                        } else {
-                            prefetch_leaf(child, count);
-                        }
-                    }
-                }
                 let entries = entries.map(|e| e.to_array());
                 let entry = entries.as_flattened();
                 let pending = |lane: u32| {
@@ -658,6 +660,18 @@ impl<const C: usize> Bvh<C> {
                         child,
                         count,
                         t: entry[lane as usize],
+                    }
+                };
+                // With more than one child to visit, each is named to the
+                // cache as it is read, before the nearest is visited.
+                let ask = |p: &Pending| {
+                    if PREFETCH {
+                        if p.count == 0 {
+                            let lines = std::mem::size_of::<Node<C>>() / 64;
+                            prefetch(nodes.as_ptr().wrapping_add(p.child as usize), lines);
+                        } else {
+                            prefetch_leaf(p.child, p.count);
+                        }
                     }
                 };
                 let first = mask.trailing_zeros();
@@ -669,6 +683,8 @@ impl<const C: usize> Bvh<C> {
                     pending(first)
                 } else if rest & (rest - 1) == 0 {
                     let (a, b) = (pending(first), pending(rest.trailing_zeros()));
+                    ask(&a);
+                    ask(&b);
                     // Strict `<`: on equal entries the lower lane goes first.
                     let (near, far) = if b.t < a.t { (b, a) } else { (a, b) };
                     stack[len].write(far);
@@ -683,6 +699,7 @@ impl<const C: usize> Bvh<C> {
                     while m != 0 {
                         let p = pending(m.trailing_zeros());
                         m &= m - 1;
+                        ask(&p);
                         let mut j = len;
                         // SAFETY: `base ≤ j − 1 < len`: written by this loop.
                         while j > base && unsafe { stack[j - 1].assume_init() }.t < p.t {

@@ -222,9 +222,10 @@ impl Model {
         mut visit: impl FnMut(ModelHit, &mut f32) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let packets = &self.packets;
-        let prefetch_leaf = |first: u32, count: u32| {
-            let (first, last) = (first as usize / 4, (first + count - 1) as usize / 4);
-            bvh::prefetch(&packets[first..=last]);
+        // A leaf's first packet and the next lines: a whole packet, and the
+        // start of the next for leaves of more than four.
+        let prefetch_leaf = |first: u32, _count: u32| {
+            bvh::prefetch(packets.as_ptr().wrapping_add(first as usize / 4), 4);
         };
         self.bvh.traverse(
             box_ray,
