@@ -8,7 +8,7 @@ use crate::bvh::BoxRay;
 use crate::hit::{Hit, RayHit};
 use crate::model::{LocalRay, ModelHit};
 use crate::scene::{Instance, InstanceId, Scene};
-use crate::triangle::{RayLanes, ShearedLanes, ShearedRay};
+use crate::triangle::{RayLanes, ShearedLanes};
 
 /// A world-space ray `origin + t·direction`. The direction need not be
 /// unit: `t` is in units of it, in world and in model space alike.
@@ -324,10 +324,9 @@ impl Scene {
             Kernel::MollerTrumbore => {
                 LocalRay::MollerTrumbore(RayLanes::new(local_origin, local_direction))
             }
-            Kernel::Watertight => LocalRay::Watertight(ShearedLanes::new(&ShearedRay::new(
-                local_origin,
-                local_direction,
-            ))),
+            Kernel::Watertight => {
+                LocalRay::Watertight(ShearedLanes::new(local_origin, local_direction))
+            }
         };
         let box_ray = BoxRay::new(local_origin, local_direction);
         let cull = settings.backfaces == Backfaces::Cull;

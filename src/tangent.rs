@@ -45,7 +45,7 @@
 use std::borrow::Cow;
 
 use bevy_mikktspace::{Geometry, TangentSpace};
-use glam::{Mat3, Vec2, Vec3, Vec4};
+use glam::{Mat3, Vec2, Vec3, Vec3A, Vec4};
 
 /// Which way tangents are generated. See the module docs for the convention
 /// and the fallbacks shared by all methods.
@@ -197,10 +197,10 @@ pub fn generate_tangents(
 ///   `n.any_orthonormal_pair()`.
 /// - `w = -1` when `handedness < 0`, else `+1` (NaN and `±0` give `+1`).
 pub fn orthonormal_frame(normal: Vec3, tangent: Vec3, handedness: f32) -> (Vec3, Vec3, Vec3) {
-    let n = unit(normal).unwrap_or(Vec3::Z);
-    let t = gram_schmidt(n, tangent).unwrap_or_else(|| n.any_orthonormal_pair().0);
+    let n = unit(normal.into()).unwrap_or(Vec3A::Z);
+    let t = gram_schmidt(n, tangent.into()).unwrap_or_else(|| n.any_orthonormal_pair().0);
     let w = if handedness < 0.0 { -1.0 } else { 1.0 };
-    (n, t, w * n.cross(t))
+    (n.into(), t.into(), (w * n.cross(t)).into())
 }
 
 /// The tangent `(t.xyz, w)` at barycentric `weights` of a triangle with
@@ -309,8 +309,10 @@ fn fit_len<T: Copy>(data: &[T], len: usize, fill: T) -> Cow<'_, [T]> {
 
 /// `v / |v|`, computed without overflow or underflow of `|v|²` for any finite
 /// `v` (it divides by the largest component first); `None` for zero or
-/// non-finite input.
-fn unit(v: Vec3) -> Option<Vec3> {
+/// non-finite input. In `Vec3A` (one SIMD division instead of three scalar
+/// ones; the same correctly rounded operations, so the same bits as in
+/// `Vec3`), like [`gram_schmidt`].
+fn unit(v: Vec3A) -> Option<Vec3A> {
     // Where `|v|²` can neither overflow nor lose bits to underflow, divide
     // by `|v|` directly; else scale by the largest component first.
     let l2 = v.length_squared();
@@ -344,7 +346,7 @@ fn robust_length(v: Vec3) -> f32 {
 /// common case. Otherwise the tangent is normalised first and projected
 /// twice ("twice is enough"), so `|n·t|` ends at rounding level even when
 /// the first projection cancelled most of the vector.
-fn gram_schmidt(n: Vec3, tangent: Vec3) -> Option<Vec3> {
+fn gram_schmidt(n: Vec3A, tangent: Vec3A) -> Option<Vec3A> {
     let l2 = tangent.length_squared();
     if (1e-30..=1e30).contains(&l2) {
         let p = tangent - n * n.dot(tangent);
@@ -386,12 +388,15 @@ fn fallback(n: Vec3, w: f32) -> Vec4 {
 /// finite, the normalised sum of the unit face normals of the incident
 /// triangles (`+Z` if that is zero too).
 fn vertex_normals(positions: &[Vec3], normals: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
-    let mut out: Vec<Option<Vec3>> = normals.iter().map(|&n| unit(n)).collect();
+    let mut out: Vec<Option<Vec3>> = normals
+        .iter()
+        .map(|&n| unit(n.into()).map(Vec3::from))
+        .collect();
     if out.iter().any(Option::is_none) {
         let mut sum = vec![Vec3::ZERO; positions.len()];
         for tri in triangles {
             let [a, b, c] = tri.map(|i| positions[i as usize]);
-            if let Some(face) = unit((b - a).cross(c - a)) {
+            if let Some(face) = unit((b - a).cross(c - a).into()).map(Vec3::from) {
                 for &i in tri {
                     sum[i as usize] += face;
                 }
@@ -399,7 +404,7 @@ fn vertex_normals(positions: &[Vec3], normals: &[Vec3], triangles: &[[u32; 3]]) 
         }
         for (n, s) in out.iter_mut().zip(&sum) {
             if n.is_none() {
-                *n = Some(unit(*s).unwrap_or(Vec3::Z));
+                *n = Some(unit((*s).into()).map_or(Vec3::Z, Vec3::from));
             }
         }
     }
@@ -555,7 +560,7 @@ impl Accum {
     fn finish(&self, n: Vec3, side: f32) -> Vec4 {
         let significant = |v: Vec3, scale: f32| robust_length(v) > CANCEL_REL_EPS * scale;
         let tangent = if significant(self.s, self.s_scale) {
-            gram_schmidt(n, self.s)
+            gram_schmidt(n.into(), self.s.into()).map(Vec3::from)
         } else {
             None
         };
@@ -642,7 +647,7 @@ fn lengyel(mesh: &Prepared, normals: &[Vec3]) -> Vec<Vec4> {
 fn edge_sum_triangle(p: [Vec3; 3], uv: [Vec2; 3]) -> Option<Accum> {
     let mut c = Accum::default();
     for (a, b) in [(0, 1), (1, 2), (2, 0)] {
-        let Some(dir) = unit(p[b] - p[a]) else {
+        let Some(dir) = unit((p[b] - p[a]).into()).map(Vec3::from) else {
             continue;
         };
         let d = uv[b] - uv[a];
@@ -729,12 +734,12 @@ fn solve_fit(f: &GradientFit, n: Vec3, e1: Vec3, e2: Vec3, side: f32) -> Vec4 {
     let det_j = p - q;
     if det_j.abs() > DET_REL_EPS * (p.abs() + q.abs()) {
         let dpds = Vec2::new(gt.y, -gt.x) / det_j;
-        if let Some(t) = gram_schmidt(n, to_3d(dpds)) {
+        if let Some(t) = gram_schmidt(n.into(), to_3d(dpds).into()) {
             return t.extend(sign_or(det_j, side));
         }
     }
     // No usable ∇t (UVs collapsed to a line here): follow ∇s.
-    match gram_schmidt(n, to_3d(gs)) {
+    match gram_schmidt(n.into(), to_3d(gs).into()) {
         Some(t) => t.extend(side),
         None => fallback(n, side),
     }
@@ -819,7 +824,7 @@ fn mikktspace(mesh: &Prepared, normals: &[Vec3]) -> Vec<Vec4> {
             (neg.0, -1.0)
         };
         let tangent = if pos.1 + neg.1 > 0 {
-            gram_schmidt(n, sum).map(|t| t.extend(w))
+            gram_schmidt(n.into(), sum.into()).map(|t| t.extend(w))
         } else {
             None
         };

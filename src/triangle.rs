@@ -76,8 +76,6 @@ pub fn moller_trumbore(
 #[derive(Clone, Copy, Debug)]
 pub struct ShearedRay {
     origin: Vec3A,
-    /// `[kx, ky, kz]`, the axes as the shear orders them.
-    axes: [usize; 3],
     /// Permutation and shear as one matrix: with `kz` the dominant axis of
     /// the direction and `kx`, `ky` following it cyclically (swapped when
     /// `direction[kz] < 0`, so winding is preserved), it maps `p − origin` to
@@ -93,29 +91,39 @@ pub struct ShearedRay {
 impl ShearedRay {
     /// Prepares `origin + t·direction` (direction non-zero and finite).
     pub fn new(origin: Vec3A, direction: Vec3A) -> Self {
-        let a = direction.abs();
-        let kz = if a.x >= a.y && a.x >= a.z {
-            0
-        } else if a.y >= a.z {
-            1
-        } else {
-            2
-        };
-        let (mut kx, mut ky) = ((kz + 1) % 3, (kz + 2) % 3);
-        if direction[kz] < 0.0 {
-            std::mem::swap(&mut kx, &mut ky);
-        }
-        let dz = direction[kz];
+        let (axes, column) = shear_of(direction);
+        let [kx, ky, kz] = axes;
         let mut cols = [Vec3A::ZERO; 3];
         cols[kx] = Vec3A::X;
         cols[ky] = Vec3A::Y;
-        cols[kz] = Vec3A::new(-direction[kx] / dz, -direction[ky] / dz, 1.0 / dz);
+        cols[kz] = column;
         Self {
             origin,
-            axes: [kx, ky, kz],
             shear: Mat3A::from_cols(cols[0], cols[1], cols[2]),
         }
     }
+}
+
+/// The axes `[kx, ky, kz]` of [`ShearedRay`] for `direction`, and the shear
+/// matrix's column `kz`, `(−Sx, −Sy, Sz)`: all the 4-wide kernel needs, and
+/// what the scalar one builds its matrix from (so both shear alike).
+#[inline(always)]
+fn shear_of(direction: Vec3A) -> ([usize; 3], Vec3A) {
+    let a = direction.abs();
+    let kz = if a.x >= a.y && a.x >= a.z {
+        0
+    } else if a.y >= a.z {
+        1
+    } else {
+        2
+    };
+    let (mut kx, mut ky) = ((kz + 1) % 3, (kz + 2) % 3);
+    if direction[kz] < 0.0 {
+        std::mem::swap(&mut kx, &mut ky);
+    }
+    let dz = direction[kz];
+    let column = Vec3A::new(-direction[kx] / dz, -direction[ky] / dz, 1.0 / dz);
+    ([kx, ky, kz], column)
 }
 
 /// Woop, Benthin, Wald, "Watertight Ray/Triangle Intersection", JCGT 2(1)
@@ -320,11 +328,12 @@ pub(crate) struct ShearedLanes {
 }
 
 impl ShearedLanes {
-    pub(crate) fn new(ray: &ShearedRay) -> Self {
-        let column = ray.shear.col(ray.axes[2]);
+    /// The lanes of `ShearedRay::new(origin, direction)`.
+    pub(crate) fn new(origin: Vec3A, direction: Vec3A) -> Self {
+        let (axes, column) = shear_of(direction);
         Self {
-            origin: ray.axes.map(|a| Vec4::splat(ray.origin[a])),
-            axes: ray.axes,
+            origin: axes.map(|a| Vec4::splat(origin[a])),
+            axes,
             shear: [0, 1, 2].map(|i| Vec4::splat(column[i])),
         }
     }
@@ -638,7 +647,7 @@ mod tests {
                 (0.0, f32::INFINITY)
             };
             let sheared = ShearedRay::new(o, d);
-            let lanes = ShearedLanes::new(&sheared);
+            let lanes = ShearedLanes::new(o, d);
             let wt4 = watertight4(&lanes, &packet, t_min, t_max);
             let mt4 = moller_trumbore4(&RayLanes::new(o, d), &packet, t_min, t_max);
             for (lane, tri) in tris.iter().enumerate() {

@@ -752,7 +752,7 @@ fn gram_schmidt_is_orthonormal_on_both_paths_against_f64() {
         let angle: f32 = [1.5, 1.2, 0.785, 0.7, 0.3, 1e-2, 2e-3][case % 7];
         let scale = [1e-20f32, 1e-3, 1.0, 7.0, 1e20][case % 5];
         let tangent = (off * angle.sin() + n * angle.cos()) * scale;
-        let Some(t) = gram_schmidt(n, tangent) else {
+        let Some(t) = gram_schmidt(n.into(), tangent.into()).map(Vec3::from) else {
             panic!("case {case}: {n} {tangent}");
         };
         let (nd, td) = (n.as_dvec3(), tangent.as_dvec3());
