@@ -153,19 +153,25 @@ pub(crate) fn depth(bvh: &Bvh2) -> usize {
     deepest
 }
 
-/// A ray prepared for slab tests: reciprocal direction (IEEE: `1/±0 = ±∞`)
-/// and, per axis, whether the direction is negative (sign bit, so `−0`
-/// counts as negative, consistently with its `−∞` reciprocal).
+/// A ray prepared for slab tests: reciprocal direction (IEEE: `1/±0 = ±∞`),
+/// the same scaled by [`EXIT_SLACK`] for exit distances, and, per axis,
+/// whether the direction is negative (sign bit, so `−0` counts as
+/// negative, consistently with its `−∞` reciprocal).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct BoxRay {
     origin: Vec3A,
     inv_dir: Vec3A,
+    inv_dir_exit: Vec3A,
     negative: BVec3A,
 }
 
-/// pbrt's `1 + 2·γ(3)`, `γ(n) = nε/(1 − nε)`, `ε = 2⁻²⁴`: the exit distance of
-/// a slab test is scaled by it so that rounding in `(bound − o)·(1/d)` can
-/// never cull a box the ray truly meets.
+/// pbrt's `1 + 2·γ(3)`, `γ(n) = nε/(1 − nε)`, `ε = 2⁻²⁴`: exit distances of a
+/// slab test are scaled by it so that rounding can never cull a box the ray
+/// truly meets. pbrt scales the rounded `(bound − o)·(1/d)`; we scale the
+/// reciprocal once per ray, `(bound − o)·fl(fl(1/d)·S)`. Both round four
+/// times, so both carry at most `(1 − ε)⁴` against `S ≈ 1 + 6ε`: the exit is
+/// never below the true one (`(1 + 6ε)(1 − 4ε) > 1`). Infinite and NaN
+/// components stay as they were (`±∞·S = ±∞`).
 const EXIT_SLACK: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
 impl BoxRay {
@@ -174,13 +180,14 @@ impl BoxRay {
         Self {
             origin,
             inv_dir: Vec3A::ONE / direction,
+            inv_dir_exit: Vec3A::ONE / direction * EXIT_SLACK,
             negative: BVec3A::new(bits(direction.x), bits(direction.y), bits(direction.z)),
         }
     }
 
     /// The entry distance when the ray meets `b` within `[t_min, t_max]`:
     /// the scalar slab test, the oracle of the 4-wide one
-    /// ([`BoxRay4::entries`]) in the tests.
+    /// ([`BoxRays::entries`]) in the tests.
     ///
     /// NaN (from `0·∞` when the origin lies on a slab plane of a zero
     /// direction component) is ignored lane by lane: `x.max(t_min)` and
@@ -192,7 +199,7 @@ impl BoxRay {
         let near = Vec3A::select(self.negative, b.max, b.min);
         let far = Vec3A::select(self.negative, b.min, b.max);
         let t_near = (near - self.origin) * self.inv_dir;
-        let t_far = (far - self.origin) * self.inv_dir * EXIT_SLACK;
+        let t_far = (far - self.origin) * self.inv_dir_exit;
         let entry = t_near.max(Vec3A::splat(t_min)).max_element();
         let exit = t_far.min(Vec3A::splat(t_max)).min_element();
         (entry <= exit).then_some(entry)
@@ -312,6 +319,8 @@ struct BoxRays {
     origin: [Vec4; 3],
     /// Per axis, the IEEE reciprocal of the direction's component.
     inv_dir: [Vec4; 3],
+    /// Per axis, the same scaled by [`EXIT_SLACK`].
+    inv_dir_exit: [Vec4; 3],
     /// Per axis, whether the direction is negative: `bounds[axis][negative]`
     /// is then the near plane (a `bool` index, so no bounds check).
     negative: [bool; 3],
@@ -325,6 +334,7 @@ impl BoxRays {
         Self {
             origin: [0, 1, 2].map(|a| Vec4::splat(ray.origin[a])),
             inv_dir: [0, 1, 2].map(|a| Vec4::splat(ray.inv_dir[a])),
+            inv_dir_exit: [0, 1, 2].map(|a| Vec4::splat(ray.inv_dir_exit[a])),
             negative: [n.test(0), n.test(1), n.test(2)],
         }
     }
@@ -345,9 +355,10 @@ impl BoxRays {
     ///   operand, which is never NaN (it starts as the `t_min`/`t_max`
     ///   splat). The origin is then on the slab's face, so the slab must not
     ///   constrain the interval.
-    /// - The exit is scaled by `EXIT_SLACK` (`1 + 2γ(3)`) so that the three
-    ///   roundings (subtraction, reciprocal, product) can never cull a box the
-    ///   ray truly meets: conservative, as pbrt proves.
+    /// - The exit goes through the reciprocal scaled by `EXIT_SLACK`
+    ///   (`1 + 2γ(3)`) so that the four roundings (reciprocal, scaling,
+    ///   subtraction, product) can never cull a box the ray truly meets:
+    ///   conservative, as pbrt proves for its order of the same operations.
     /// - A missing child (`min = +∞, max = −∞`) gets a near distance of `+∞`
     ///   and a far one of `−∞` on every axis whatever the sign of `d` (the
     ///   difference with a finite origin stays infinite, never `0·∞`), so
@@ -365,7 +376,7 @@ impl BoxRays {
                 let near = node.bounds[a][neg as usize][k];
                 let far = node.bounds[a][!neg as usize][k];
                 let t_near = (near - self.origin[a]) * self.inv_dir[a];
-                let t_far = (far - self.origin[a]) * self.inv_dir[a] * EXIT_SLACK;
+                let t_far = (far - self.origin[a]) * self.inv_dir_exit[a];
                 *entry = t_near.max(*entry);
                 exit = t_far.min(exit);
             }
@@ -860,6 +871,73 @@ mod tests {
         } else {
             d
         }
+    }
+
+    #[test]
+    fn the_slab_test_never_culls_a_box_the_ray_meets_exactly_on_its_boundary() {
+        // Oracle: the ray is aimed from far away at a point on a face, an
+        // edge or a corner of the box (exact in f32, so the true ray meets
+        // the closed box there); the f32 test must enter it. Without the
+        // exit slack it culls 6,552 of these 200,000 boxes.
+        let mut rng = crate::rng::SplitMix64::new(17);
+        let mut culled = Vec::new();
+        for case in 0..200_000 {
+            let lo = Vec3A::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 200.0 - 100.0;
+            let size = Vec3A::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 3.0 + 0.01;
+            let b = ObvhsAabb::new(lo, lo + size);
+            // A boundary point: each axis at the min, the max or inside,
+            // at least one of them on a plane.
+            let pick = |i: usize, r: f32| match (r * 3.0) as u32 {
+                0 => b.min[i],
+                1 => b.max[i],
+                _ => b.min[i] + size[i] * 0.5,
+            };
+            let mut target = Vec3A::new(
+                pick(0, rng.next_f32()),
+                pick(1, rng.next_f32()),
+                pick(2, rng.next_f32()),
+            );
+            let on = (rng.next_f32() * 3.0) as usize;
+            target[on] = if rng.next_f32() < 0.5 {
+                b.min[on]
+            } else {
+                b.max[on]
+            };
+            let origin =
+                target + (Vec3A::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5) * 1e4;
+            let d = target - origin;
+            // The aimed point is at t where origin + t·d = target; rounding
+            // of `d` moves the true ray by less than an ulp, so take the
+            // exact f64 line through origin along the rounded d and keep
+            // only cases where it still meets the closed box (f64 slabs).
+            let (o64, d64) = (origin.as_dvec3(), d.as_dvec3());
+            let (mut enter, mut exit) = (0.0f64, f64::INFINITY);
+            for a in 0..3 {
+                let (lo, hi) = (b.min[a] as f64, b.max[a] as f64);
+                if d64[a] == 0.0 {
+                    if o64[a] < lo || o64[a] > hi {
+                        exit = -1.0;
+                    }
+                    continue;
+                }
+                let (t0, t1) = ((lo - o64[a]) / d64[a], (hi - o64[a]) / d64[a]);
+                enter = enter.max(t0.min(t1));
+                exit = exit.min(t0.max(t1));
+            }
+            if enter > exit {
+                continue;
+            }
+            let ray = BoxRay::new(origin, d);
+            if ray.entry(&b, 0.0, f32::INFINITY).is_none() {
+                culled.push(case);
+            }
+        }
+        assert!(
+            culled.is_empty(),
+            "{} culled, first {:?}",
+            culled.len(),
+            &culled[..culled.len().min(5)]
+        );
     }
 
     /// The wide slab test against the scalar one, lane by lane, on a node
