@@ -353,7 +353,9 @@ pub(crate) fn watertight4(
     t_max: f32,
 ) -> PacketHits {
     let [kx, ky, kz] = ray.axes;
-    let sheared = |c: [Vec4; 3]| {
+    // By reference: the corner is read from the packet at the permuted
+    // axes (by value, it was copied to the stack first for the indexing).
+    let sheared = |c: &[Vec4; 3]| {
         let x = c[kx] - ray.origin[0];
         let y = c[ky] - ray.origin[1];
         let z = c[kz] - ray.origin[2];
@@ -362,9 +364,9 @@ pub(crate) fn watertight4(
     // Three calls, not `corner.map`: array `map` is not inlined here
     // (callgrind: a third of the kernel's instructions).
     let [a, b, c] = [
-        sheared(packet.corner[0]),
-        sheared(packet.corner[1]),
-        sheared(packet.corner[2]),
+        sheared(&packet.corner[0]),
+        sheared(&packet.corner[1]),
+        sheared(&packet.corner[2]),
     ];
     let mut u = c[0] * b[1] - c[1] * b[0];
     let mut v = a[0] * c[1] - a[1] * c[0];
