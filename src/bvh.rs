@@ -299,7 +299,6 @@ impl<const C: usize> Node<C> {
     }
 
     /// Whether lane `lane` holds a child (its box is not the empty one).
-    #[cfg(test)]
     fn is_used(&self, lane: usize) -> bool {
         self.bounds[0][0][lane / 4][lane % 4] != f32::INFINITY
     }
@@ -609,6 +608,11 @@ impl<const C: usize> Bvh<C> {
     /// `prefetch_leaf` is told of every leaf entered as soon as its box is
     /// tested (when the node had other children to visit first), so that the
     /// caller can ask for its triangles early.
+    ///
+    /// A tree of one leaf (a scene of one instance, a model of a few
+    /// triangles) calls `leaf` with no box test at all: what the leaf holds
+    /// tests itself more tightly (an instance's bounding sphere, a model's
+    /// triangles), so the box would only repeat that work.
     #[inline(always)]
     pub(crate) fn traverse(
         &self,
@@ -616,8 +620,14 @@ impl<const C: usize> Bvh<C> {
         t_min: f32,
         t_max: &mut f32,
         prefetch_leaf: impl Fn(u32, u32),
-        leaf: impl FnMut(u32, u32, &mut f32) -> ControlFlow<()>,
+        mut leaf: impl FnMut(u32, u32, &mut f32) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
+        if let [root] = self.nodes.as_slice() {
+            let (child, count) = root.lane(0);
+            if count > 0 && !root.is_used(1) {
+                return leaf(child, count, t_max);
+            }
+        }
         // Two copies of the walk, so that the one without prefetching
         // carries no test for it per child.
         if self.prefetch {
@@ -1172,6 +1182,48 @@ mod tests {
             );
             assert_eq!(t_max, nearest);
         }
+    }
+
+    #[test]
+    fn a_tree_of_one_leaf_hands_its_leaf_to_every_ray_once() {
+        // One triangle: a BVH2 of one leaf, a root holding only it. Rays
+        // that enter its box and rays that miss it alike get the leaf once
+        // (its contents test themselves); a two-leaf tree still culls.
+        let (_, one) = soup(1, BvhPreset::Medium);
+        let wide = Bvh8::collapse(&one);
+        let (_, many) = soup(50, BvhPreset::Medium);
+        let culling = Bvh8::collapse(&many);
+        for (o, d) in [
+            (Vec3A::splat(-50.0), Vec3A::ONE),
+            (Vec3A::splat(-50.0), -Vec3A::ONE),
+        ] {
+            let ray = BoxRay::new(o, d);
+            let mut calls = Vec::new();
+            let _ = wide.traverse(
+                &ray,
+                0.0,
+                &mut f32::INFINITY.clone(),
+                |_, _| {},
+                |f, c, _| {
+                    calls.push((f, c));
+                    ControlFlow::Continue(())
+                },
+            );
+            assert_eq!(calls, vec![(0, 1)], "{d}");
+        }
+        let away = BoxRay::new(Vec3A::splat(-50.0), -Vec3A::ONE);
+        let mut calls = 0;
+        let _ = culling.traverse(
+            &away,
+            0.0,
+            &mut f32::INFINITY.clone(),
+            |_, _| {},
+            |_, _, _| {
+                calls += 1;
+                ControlFlow::Continue(())
+            },
+        );
+        assert_eq!(calls, 0);
     }
 
     #[test]
