@@ -628,26 +628,6 @@ impl<const C: usize> Bvh<C> {
                 return leaf(child, count, t_max);
             }
         }
-        // Two copies of the walk, so that the one without prefetching
-        // carries no test for it per child.
-        if self.prefetch {
-            self.walk::<true>(ray, t_min, t_max, prefetch_leaf, leaf)
-        } else {
-            self.walk::<false>(ray, t_min, t_max, prefetch_leaf, leaf)
-        }
-    }
-
-    /// [`Bvh::traverse`], prefetching the children it will visit when
-    /// `PREFETCH`.
-    #[inline(always)]
-    fn walk<const PREFETCH: bool>(
-        &self,
-        ray: &BoxRay,
-        t_min: f32,
-        t_max: &mut f32,
-        prefetch_leaf: impl Fn(u32, u32),
-        mut leaf: impl FnMut(u32, u32, &mut f32) -> ControlFlow<()>,
-    ) -> ControlFlow<()> {
         let nodes = &self.nodes;
         if nodes.is_empty() {
             return ControlFlow::Continue(());
@@ -686,7 +666,7 @@ impl<const C: usize> Bvh<C> {
                 // With more than one child to visit, each is named to the
                 // cache as it is read, before the nearest is visited.
                 let ask = |p: &Pending| {
-                    if PREFETCH {
+                    if self.prefetch {
                         if p.count == 0 {
                             let lines = std::mem::size_of::<Node<C>>() / 64;
                             prefetch(nodes.as_ptr().wrapping_add(p.child as usize), lines);
@@ -999,12 +979,8 @@ mod tests {
     }
 
     #[test]
-    fn four_lane_test_equals_the_scalar_slab_test() {
+    fn four_and_eight_lane_tests_equal_the_scalar_slab_test() {
         wide_test_equals_the_scalar_slab_test::<1>();
-    }
-
-    #[test]
-    fn eight_lane_test_equals_the_scalar_slab_test() {
         wide_test_equals_the_scalar_slab_test::<2>();
     }
 
@@ -1109,12 +1085,8 @@ mod tests {
     }
 
     #[test]
-    fn collapse_into_four_keeps_every_leaf_once_with_its_box() {
+    fn collapses_into_four_and_eight_keep_every_leaf_once_with_its_box() {
         collapse_keeps_every_leaf_once_with_its_box::<1>();
-    }
-
-    #[test]
-    fn collapse_into_eight_keeps_every_leaf_once_with_its_box() {
         collapse_keeps_every_leaf_once_with_its_box::<2>();
     }
 
@@ -1227,12 +1199,8 @@ mod tests {
     }
 
     #[test]
-    fn four_wide_traversal_opens_every_entered_leaf_once_nearest_first() {
+    fn four_and_eight_wide_traversals_open_every_entered_leaf_once_nearest_first() {
         traversal_opens_every_leaf_whose_box_the_ray_enters_once_nearest_first::<1>();
-    }
-
-    #[test]
-    fn eight_wide_traversal_opens_every_entered_leaf_once_nearest_first() {
         traversal_opens_every_leaf_whose_box_the_ray_enters_once_nearest_first::<2>();
     }
 }
