@@ -1,7 +1,8 @@
 //! Our traversal over obvhs's BVH2: obvhs builds the tree, we collapse it
 //! into an 8-wide BVH ([`Bvh8`], eight child boxes per node, tested as two
-//! `Vec4` slabs) and walk that, for models and for the top level alike (the top level keeps
-//! its BVH2 for refits and copies refitted boxes into the collapse).
+//! `Vec4` slabs) and walk that, for models and for the top level alike (the
+//! top level keeps its BVH2 for refits and copies refitted boxes into the
+//! collapse).
 //!
 //! We walk our own collapse of obvhs's `Bvh2` nodes (they are plain data)
 //! instead of calling its `ray_traverse`, for three measured reasons
