@@ -424,6 +424,38 @@ struct Pending {
     t: f32,
 }
 
+/// Per BVH2 node, the slot range `(first, count)` its subtree's leaves
+/// cover, when they cover one contiguous range (obvhs lays sibling leaves
+/// out side by side; `None` where they are not).
+fn subtree_ranges(bvh: &Bvh2) -> Vec<Option<(u32, u32)>> {
+    let src = &bvh.nodes;
+    let mut ranges = vec![None; src.len()];
+    if src.is_empty() {
+        return ranges;
+    }
+    // Post-order with an explicit stack (no recursion, whatever the depth).
+    let mut stack = vec![(0usize, false)];
+    while let Some((n, children_done)) = stack.pop() {
+        let first = src[n].first_index;
+        if src[n].is_leaf() {
+            ranges[n] = Some((first, src[n].prim_count));
+        } else if !children_done {
+            stack.extend([
+                (n, true),
+                (first as usize, false),
+                (first as usize + 1, false),
+            ]);
+        } else {
+            ranges[n] = match (ranges[first as usize], ranges[first as usize + 1]) {
+                (Some(a), Some(b)) if a.0 + a.1 == b.0 => Some((a.0, a.1 + b.1)),
+                (Some(a), Some(b)) if b.0 + b.1 == a.0 => Some((b.0, a.1 + b.1)),
+                _ => None,
+            };
+        }
+    }
+    ranges
+}
+
 impl<const C: usize> Bvh<C> {
     /// Children per node.
     const WIDTH: usize = Node::<C>::WIDTH;
@@ -434,19 +466,28 @@ impl<const C: usize> Bvh<C> {
     /// SAH-friendly collapse: big boxes are the ones rays enter most).
     /// Children boxes are the BVH2's, copied exactly, so every box still
     /// holds its primitives and the traversal stays conservative.
-    pub(crate) fn collapse(bvh: &Bvh2) -> Self {
-        Self::collapse_with_lanes(bvh).0
+    ///
+    /// An inner child whose subtree covers at most `merge_up_to` slots, one
+    /// contiguous range of them, becomes a single leaf over that range
+    /// instead of a node of its own. Under a full parent the greedy collapse
+    /// leaves such small subtrees behind as nodes of two or three leaves
+    /// (41 % of a 1e5-triangle model's nodes had two); a few more packet
+    /// tests cost less than visiting them (README).
+    pub(crate) fn collapse(bvh: &Bvh2, merge_up_to: u32) -> Self {
+        Self::collapse_with_lanes(bvh, merge_up_to).0
     }
 
     /// [`Bvh::collapse`], also returning for each BVH2 node the lane that
-    /// holds its box (for [`Bvh::refit_lane`]).
-    pub(crate) fn collapse_with_lanes(bvh: &Bvh2) -> (Self, Vec<LaneRef>) {
+    /// holds its box (for [`Bvh::refit_lane`]; none for the nodes inside a
+    /// merged leaf, whose root's lane holds their boxes).
+    pub(crate) fn collapse_with_lanes(bvh: &Bvh2, merge_up_to: u32) -> (Self, Vec<LaneRef>) {
         const { assert!(C == 1 || C == 2, "4 or 8 children") };
         let src = &bvh.nodes;
         if src.is_empty() {
             return (Self::default(), Vec::new());
         }
         let mut lane_of = vec![NO_LANE; src.len()];
+        let ranges = subtree_ranges(bvh);
         let mut nodes = vec![Node::EMPTY];
         // (BVH2 node, wide node it becomes, its depth): explicit work list,
         // no recursion, whatever the tree's depth.
@@ -486,7 +527,11 @@ impl<const C: usize> Bvh<C> {
             for (lane, &c) in lanes[..used].iter().enumerate() {
                 let node = &src[c];
                 lane_of[c] = LaneRef((n4 * Self::WIDTH + lane) as u32);
-                if node.is_leaf() {
+                let merged =
+                    ranges[c].filter(|&(_, count)| !node.is_leaf() && count <= merge_up_to);
+                if let Some((first, count)) = merged {
+                    nodes[n4].set_lane(lane, node.aabb(), first, count);
+                } else if node.is_leaf() {
                     nodes[n4].set_lane(lane, node.aabb(), node.first_index, node.prim_count);
                 } else {
                     let index = nodes.len();
@@ -1041,7 +1086,7 @@ mod tests {
             (2000, BvhPreset::Fastest),
         ] {
             let (_, bvh2) = soup(n, preset);
-            let wide = Bvh::<C>::collapse(&bvh2);
+            let wide = Bvh::<C>::collapse(&bvh2, 0);
             let mut leaves2: Vec<_> = bvh2
                 .nodes
                 .iter()
@@ -1099,7 +1144,7 @@ mod tests {
         // leaves, so a conservative test never culls one); and with `t_max`
         // shrunk to each leaf's entry, nothing farther is visited after.
         let (_, bvh2) = soup(3000, BvhPreset::Medium);
-        let wide = Bvh::<C>::collapse(&bvh2);
+        let wide = Bvh::<C>::collapse(&bvh2, 0);
         let leaf_of_slot: Vec<_> = {
             let mut v = vec![usize::MAX; bvh2.primitive_indices.len()];
             for (i, n) in bvh2.nodes.iter().enumerate().filter(|(_, n)| n.is_leaf()) {
@@ -1158,14 +1203,83 @@ mod tests {
     }
 
     #[test]
+    fn merging_small_subtrees_keeps_every_slot_once_held_and_reached() {
+        // Oracle: the triangles themselves. With small subtrees merged into
+        // leaves, the leaves still cover every slot exactly once, in ranges
+        // of at most the limit (or obvhs's own leaf size), every box holds
+        // the triangles beneath it, and a ray reaches every slot whose
+        // triangle box it enters (scalar slab test), once. Merging must
+        // also take nodes away: this soup loses more than a quarter. (Presets
+        // without spatial splits: a split triangle's leaves hold only its
+        // pieces' boxes.)
+        for preset in [BvhPreset::Medium, BvhPreset::VeryFast] {
+            let (tris, bvh2) = soup(3000, preset);
+            let plain = Bvh8::collapse(&bvh2, 0);
+            let merged = Bvh8::collapse(&bvh2, 12);
+            assert!(
+                (merged.len() as f64) < 0.75 * plain.len() as f64,
+                "{preset:?}: {} nodes merged, {} plain",
+                merged.len(),
+                plain.len()
+            );
+            let tri_box = |slot: u32| {
+                let t = &tris[bvh2.primitive_indices[slot as usize] as usize];
+                ObvhsAabb::from_point(t.v0)
+                    .union(&ObvhsAabb::from_point(t.v1))
+                    .union(&ObvhsAabb::from_point(t.v2))
+            };
+            let mut ranges: Vec<(u32, u32)> = merged.leaf_ranges().collect();
+            ranges.sort_unstable();
+            let mut next = 0;
+            for &(first, count) in &ranges {
+                assert_eq!(first, next, "{preset:?}: slots skipped or shared");
+                assert!(count <= 12, "{preset:?}: a leaf of {count}");
+                next += count;
+            }
+            assert_eq!(next as usize, bvh2.primitive_indices.len());
+            let leaf_box = |first: u32, count: u32| {
+                (first..first + count)
+                    .map(tri_box)
+                    .fold(ObvhsAabb::empty(), |a, b| a.union(&b))
+            };
+            merged.check_holds_leaves(&leaf_box).unwrap();
+            let mut rng = crate::rng::SplitMix64::new(9);
+            for _ in 0..200 {
+                let o = Vec3A::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 30.0 - 10.0;
+                let ray = BoxRay::new(o, random_direction(&mut rng));
+                let mut seen = vec![0u32; bvh2.primitive_indices.len()];
+                let _ = merged.traverse(
+                    &ray,
+                    0.0,
+                    &mut f32::INFINITY.clone(),
+                    |_, _| {},
+                    |f, c, _| {
+                        (f..f + c).for_each(|s| seen[s as usize] += 1);
+                        ControlFlow::Continue(())
+                    },
+                );
+                for (slot, &n) in seen.iter().enumerate() {
+                    let enters = ray
+                        .entry(&tri_box(slot as u32), 0.0, f32::INFINITY)
+                        .is_some();
+                    assert!(
+                        n <= 1 && (!enters || n == 1),
+                        "{preset:?}: slot {slot} seen {n}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
     fn a_tree_of_one_leaf_hands_its_leaf_to_every_ray_once() {
         // One triangle: a BVH2 of one leaf, a root holding only it. Rays
         // that enter its box and rays that miss it alike get the leaf once
         // (its contents test themselves); a two-leaf tree still culls.
         let (_, one) = soup(1, BvhPreset::Medium);
-        let wide = Bvh8::collapse(&one);
+        let wide = Bvh8::collapse(&one, 0);
         let (_, many) = soup(50, BvhPreset::Medium);
-        let culling = Bvh8::collapse(&many);
+        let culling = Bvh8::collapse(&many, 0);
         for (o, d) in [
             (Vec3A::splat(-50.0), Vec3A::ONE),
             (Vec3A::splat(-50.0), -Vec3A::ONE),

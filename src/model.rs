@@ -64,6 +64,14 @@ impl LocalRay {
     }
 }
 
+/// The most slots a small subtree may cover to become one leaf in the
+/// collapse ([`Bvh::collapse`]): three packets. Measured (bare picks,
+/// interleaved runs): 3–5 % faster on a 1e5-triangle model, 5–8 % on 1e6,
+/// unchanged on 1e3; 16 was no better, 8 half as good.
+///
+/// [`Bvh::collapse`]: crate::bvh::Bvh::collapse
+const MERGED_LEAF_SLOTS: u32 = 12;
+
 /// How far ahead of its turn [`packing_order`] may place a leaf.
 const PACKING_WINDOW: usize = 8;
 
@@ -139,7 +147,7 @@ impl Model {
         let bvh2 = bvh::build_triangles(&tris, preset);
         // The BVH2's nodes are dropped after the collapse: only its leaf
         // order (`primitive_indices`) is kept.
-        let mut bvh = Bvh8::collapse(&bvh2);
+        let mut bvh = Bvh8::collapse(&bvh2, MERGED_LEAF_SLOTS);
         let primitive_indices = packed_slots(&mut bvh, &bvh2.primitive_indices);
         let packets: Vec<TrianglePacket> = primitive_indices
             .chunks(4)

@@ -277,7 +277,10 @@ impl TopLevel {
             self.members.extend(&self.group_list[range]);
             slot_start.push(self.members.len() as u32);
         }
-        let (mut wide, lane_of) = Bvh8::collapse_with_lanes(&self.bvh);
+        // No small subtrees merged into leaves: each instance of a leaf
+        // costs a bounding-sphere test, and at 1e5 instances merging was no
+        // faster.
+        let (mut wide, lane_of) = Bvh8::collapse_with_lanes(&self.bvh, 0);
         wide.remap_leaves(|first, count| {
             let start = slot_start[first as usize];
             (start, slot_start[(first + count) as usize] - start)
