@@ -66,8 +66,10 @@ impl LocalRay {
 
 /// The most slots a small subtree may cover to become one leaf in the
 /// collapse ([`Bvh::collapse`]): three packets. Measured (bare picks,
-/// interleaved runs): 3–5 % faster on a 1e5-triangle model, 5–8 % on 1e6,
-/// unchanged on 1e3; 16 was no better, 8 half as good.
+/// interleaved runs): 3–5 % faster on a 1e5-triangle model, 4–8 % on 1e6,
+/// unchanged on 1e3. Simulated L2 misses per bare pick at 1e5: 2.34
+/// without, 1.54 with 8, 1.20 with 12 and with 16 (which tests more
+/// triangles).
 ///
 /// [`Bvh::collapse`]: crate::bvh::Bvh::collapse
 const MERGED_LEAF_SLOTS: u32 = 12;
