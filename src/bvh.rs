@@ -894,6 +894,30 @@ mod tests {
         ObvhsAabb::new(a.min(b), a.max(b))
     }
 
+    /// A ray from a random point around the soups' cube, in a direction
+    /// with some components exactly `±0`.
+    fn random_ray(rng: &mut crate::rng::SplitMix64) -> BoxRay {
+        let o = Vec3A::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 30.0 - 10.0;
+        BoxRay::new(o, random_direction(rng))
+    }
+
+    /// How many times a full traversal (no `t_max` shrinking) hands each of
+    /// `slots` slots to its leaf callback.
+    fn slots_seen<const C: usize>(bvh: &Bvh<C>, ray: &BoxRay, slots: usize) -> Vec<u32> {
+        let mut seen = vec![0u32; slots];
+        let _ = bvh.traverse(
+            ray,
+            0.0,
+            &mut f32::INFINITY.clone(),
+            |_, _| {},
+            |f, c, _| {
+                (f..f + c).for_each(|s| seen[s as usize] += 1);
+                ControlFlow::Continue(())
+            },
+        );
+        seen
+    }
+
     /// A direction with some components exactly `±0`.
     fn random_direction(rng: &mut crate::rng::SplitMix64) -> Vec3A {
         let mut c = || match (rng.next_f32() * 5.0) as u32 {
@@ -1156,21 +1180,8 @@ mod tests {
         };
         let mut rng = crate::rng::SplitMix64::new(5);
         for _ in 0..300 {
-            let o = Vec3A::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 30.0 - 10.0;
-            let ray = BoxRay::new(o, random_direction(&mut rng));
-            let mut seen = vec![0u32; bvh2.primitive_indices.len()];
-            let _ = wide.traverse(
-                &ray,
-                0.0,
-                &mut f32::INFINITY.clone(),
-                |_, _| {},
-                |first, count, _| {
-                    for slot in first..first + count {
-                        seen[slot as usize] += 1;
-                    }
-                    ControlFlow::Continue(())
-                },
-            );
+            let ray = random_ray(&mut rng);
+            let seen = slots_seen(&wide, &ray, bvh2.primitive_indices.len());
             for (slot, &leaf) in leaf_of_slot.iter().enumerate() {
                 let enters = ray
                     .entry(bvh2.nodes[leaf].aabb(), 0.0, f32::INFINITY)
@@ -1245,19 +1256,8 @@ mod tests {
             merged.check_holds_leaves(&leaf_box).unwrap();
             let mut rng = crate::rng::SplitMix64::new(9);
             for _ in 0..200 {
-                let o = Vec3A::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 30.0 - 10.0;
-                let ray = BoxRay::new(o, random_direction(&mut rng));
-                let mut seen = vec![0u32; bvh2.primitive_indices.len()];
-                let _ = merged.traverse(
-                    &ray,
-                    0.0,
-                    &mut f32::INFINITY.clone(),
-                    |_, _| {},
-                    |f, c, _| {
-                        (f..f + c).for_each(|s| seen[s as usize] += 1);
-                        ControlFlow::Continue(())
-                    },
-                );
+                let ray = random_ray(&mut rng);
+                let seen = slots_seen(&merged, &ray, bvh2.primitive_indices.len());
                 for (slot, &n) in seen.iter().enumerate() {
                     let enters = ray
                         .entry(&tri_box(slot as u32), 0.0, f32::INFINITY)
