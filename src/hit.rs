@@ -199,14 +199,32 @@ pub struct RayHit {
 
 /// The unit world normal of a triangle with model-space `corners` on `inst`:
 /// `cross(c1 − c0, c2 − c0)` through the inverse transpose, times the sign of
-/// the determinant (a mirror flips the winding). In f64: tiny triangles
-/// (edges of 1e-4) would underflow `|n|²` in f32. Zero for a degenerate one.
+/// the determinant (a mirror flips the winding). Zero for a degenerate one.
+///
+/// The cross product is taken in f64 (tiny triangles, edges of 1e-10, would
+/// underflow in f32) and scaled to a largest component of 1 before it is
+/// rounded to f32, so the product with the cached f32 normal matrix and the
+/// normalisation run in f32 SIMD with nothing to underflow or overflow. Their
+/// rounding turns the normal by about ε·κ at most, κ = `||M|·|n|| / |M·n|`
+/// (measured: 0.85 ε·κ against the same product in f64), the order of the
+/// rounding already in the cached matrix. Against the f64 product: bare pick
+/// on a 1e3-triangle model 2,446 → 2,409 instructions.
 fn world_geometric_normal(inst: &Instance, corners: [Vec3; 3]) -> Vec3 {
-    let local_ng = winding_normal(corners);
-    let det_sign = if inst.is_mirrored() { -1.0 } else { 1.0 };
-    (inst.normal_matrix.as_dmat3() * local_ng * det_sign)
-        .normalize_or_zero()
-        .as_vec3()
+    let local = winding_normal(corners);
+    let largest = local.abs().max_element();
+    // Zero for a degenerate triangle; not finite only for corners beyond
+    // f32's range once subtracted.
+    if largest == 0.0 || !largest.is_finite() {
+        return Vec3::ZERO;
+    }
+    let sign = if inst.is_mirrored() { -1.0 } else { 1.0 };
+    let world = inst.normal_matrix * Vec3A::from((local * (sign / largest)).as_vec3());
+    let l2 = world.length_squared();
+    if l2 > 0.0 && l2.is_finite() {
+        (world / l2.sqrt()).into()
+    } else {
+        Vec3::ZERO
+    }
 }
 
 impl Scene {
@@ -313,7 +331,65 @@ fn winding_normal(corners: [Vec3; 3]) -> DVec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::{Quat, Vec3};
+    use glam::{Affine3A, Quat, Vec3};
+
+    #[test]
+    fn the_f32_geometric_normal_stays_within_rounding_of_the_f64_product() {
+        // Oracle: the same cached normal matrix applied in f64 to the f64
+        // winding normal. Random rotated, scaled (condition up to 100),
+        // sheared and mirrored instances; triangles from unit size down to
+        // edges of 1e-10, whose `|n|²` underflows f32 unless scaled first.
+        use crate::{Mesh, Model};
+        let mut rng = crate::rng::SplitMix64::new(31);
+        let mesh = Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
+        let mut scene = Scene::new();
+        let model = scene.add_model(Model::new(mesh));
+        let mut r = || rng.next_f32() * 2.0 - 1.0;
+        let mut worst = 0.0f64;
+        for case in 0..4000 {
+            let scale = Vec3::new(r(), r(), r()).abs() * 9.9 + 0.1;
+            let scale = if case % 3 == 0 { -scale } else { scale };
+            let rotation = Quat::from_scaled_axis(Vec3::new(r(), r(), r()) * 3.0);
+            let shear = Affine3A::from_mat3(glam::Mat3::from_cols(
+                Vec3::X,
+                Vec3::new(r() * 0.5, 1.0, 0.0),
+                Vec3::new(r() * 0.5, r() * 0.5, 1.0),
+            ));
+            let xf = Affine3A::from_scale_rotation_translation(scale, rotation, Vec3::ZERO) * shear;
+            let id = scene.add_instance(model, xf).unwrap();
+            let inst = scene.instance(id).unwrap().clone();
+            let edge = [1.0f32, 1e-4, 1e-10][case % 3];
+            let c = Vec3::new(r(), r(), r()) * edge * 10.0;
+            let corners = [
+                c,
+                c + Vec3::new(r(), r(), r()) * edge,
+                c + Vec3::new(r(), r(), r()) * edge,
+            ];
+            let n = world_geometric_normal(&inst, corners).as_dvec3();
+            let sign = if inst.is_mirrored() { -1.0 } else { 1.0 };
+            let oracle = inst.normal_matrix.as_dmat3() * winding_normal(corners) * sign;
+            if oracle.length() == 0.0 {
+                assert_eq!(n, DVec3::ZERO, "case {case}");
+                continue;
+            }
+            assert!(
+                (n.length() - 1.0).abs() < 1e-6,
+                "case {case}: |n| = {}",
+                n.length()
+            );
+            // How much the product amplifies rounding: |M|·|n̂| against |M·n̂|.
+            let m = inst.normal_matrix.as_dmat3();
+            let local = winding_normal(corners).normalize();
+            let abs_m = glam::DMat3::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs());
+            let kappa = (abs_m * local.abs()).length() / (m * local).length();
+            let angle = n.angle_between(oracle) / (f32::EPSILON as f64 * kappa);
+            worst = worst.max(angle);
+            // Measured: at most 0.85 ε·κ (the f32 product and the rounding of
+            // the scaled normal to f32).
+            assert!(angle < 4.0, "case {case}: {angle} ε·κ, κ {kappa}");
+        }
+        eprintln!("worst angle: {worst} ε·κ");
+    }
 
     /// An orthonormal frame of handedness `w` from a rotation, built without
     /// the code under test.
