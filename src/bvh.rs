@@ -339,7 +339,7 @@ impl BoxRays {
         }
     }
 
-    /// Lane by lane the same test as [`BoxRay::entry`] (the same rounded
+    /// Lane by lane the same test as `BoxRay::entry` (the same rounded
     /// operations, so the same verdicts and entry values; only the sign of a
     /// zero entry may differ, as `max(−0, +0)` depends on operand order):
     /// the entry distances of the node's children, four to a `Vec4`, and the
@@ -415,9 +415,9 @@ pub(crate) const PREFETCH_BYTES: usize = 2 << 20;
 /// A child waiting on the traversal stack with its entry distance.
 #[derive(Clone, Copy)]
 struct Pending {
-    /// As [`Node4::child`].
+    /// As [`Node::child`].
     child: u32,
-    /// As [`Node4::count`].
+    /// As [`Node::count`].
     count: u32,
     /// Its entry distance when pushed (it is skipped if the best hit has
     /// since come nearer).

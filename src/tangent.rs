@@ -16,7 +16,7 @@
 //! from what MikkTSpace computes on the glTF UVs as stored (see
 //! KhronosGroup/glTF-Sample-Models#174 and KhronosGroup/glTF#2046, which leave
 //! the wiring undefined). This module does not guess: `w` follows the UVs it is
-//! given; [`crate::NormalMapConvention`] maps the texture's green
+//! given; [`crate::normal_map::NormalMapConvention`] maps the texture's green
 //! channel onto this frame.
 //!
 //! # Robustness
