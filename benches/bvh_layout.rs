@@ -3,7 +3,7 @@
 //! watertight kernel in every closure; only the tree and its traversal
 //! differ:
 //! - `raypick`: `Scene::cast_ray` on the one instance (obvhs's BVH2
-//!   collapsed to our 4-wide tree, our conservative nearest-first traversal
+//!   collapsed to our 8-wide tree, our conservative nearest-first traversal
 //!   and 4-wide kernel, plus the instance overhead and the full `Hit`);
 //! - `obvhs-bvh2`: obvhs's own `Bvh2::ray_traverse`;
 //! - `obvhs-cwbvh`: obvhs's 8-wide compressed `CwBvh::ray_traverse`.

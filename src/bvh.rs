@@ -178,10 +178,11 @@ const EXIT_SLACK: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f3
 impl BoxRay {
     pub(crate) fn new(origin: Vec3A, direction: Vec3A) -> Self {
         let bits = |x: f32| x.is_sign_negative();
+        let inv_dir = Vec3A::ONE / direction;
         Self {
             origin,
-            inv_dir: Vec3A::ONE / direction,
-            inv_dir_exit: Vec3A::ONE / direction * EXIT_SLACK,
+            inv_dir,
+            inv_dir_exit: inv_dir * EXIT_SLACK,
             negative: BVec3A::new(bits(direction.x), bits(direction.y), bits(direction.z)),
         }
     }
@@ -228,8 +229,9 @@ pub(crate) struct Bvh<const C: usize> {
 
 /// Eight children to a node: what models and the top level use. Against
 /// four (`Bvh<1>`, tested against the same oracles so that the comparison
-/// can be re-run by changing this alias) it was 3–5 % faster per pick on
-/// models of 1e3–1e6 triangles and on 1e2–1e5 instances (README).
+/// can be re-run by changing this alias), bare picks were 5–8 % faster on
+/// models of 1e3 and 1e6 triangles, on 100 instances of 1e4 and on 1e5
+/// instances, and within noise on one 1e5-triangle model (README).
 pub(crate) type Bvh8 = Bvh<2>;
 
 impl<const C: usize> Default for Bvh<C> {
@@ -425,8 +427,8 @@ struct Pending {
 }
 
 /// Per BVH2 node, the slot range `(first, count)` its subtree's leaves
-/// cover, when they cover one contiguous range (obvhs lays sibling leaves
-/// out side by side; `None` where they are not).
+/// cover, when they cover one contiguous range (obvhs usually lays sibling
+/// leaves out side by side, not always: `None` where they are not).
 fn subtree_ranges(bvh: &Bvh2) -> Vec<Option<(u32, u32)>> {
     let src = &bvh.nodes;
     let mut ranges = vec![None; src.len()];
@@ -487,7 +489,13 @@ impl<const C: usize> Bvh<C> {
             return (Self::default(), Vec::new());
         }
         let mut lane_of = vec![NO_LANE; src.len()];
-        let ranges = subtree_ranges(bvh);
+        // Only a merging collapse needs them (the top level's, redone per
+        // insertion, does not).
+        let ranges = if merge_up_to > 0 {
+            subtree_ranges(bvh)
+        } else {
+            Vec::new()
+        };
         let mut nodes = vec![Node::EMPTY];
         // (BVH2 node, wide node it becomes, its depth): explicit work list,
         // no recursion, whatever the tree's depth.
@@ -527,8 +535,11 @@ impl<const C: usize> Bvh<C> {
             for (lane, &c) in lanes[..used].iter().enumerate() {
                 let node = &src[c];
                 lane_of[c] = LaneRef((n4 * Self::WIDTH + lane) as u32);
-                let merged =
-                    ranges[c].filter(|&(_, count)| !node.is_leaf() && count <= merge_up_to);
+                let merged = ranges
+                    .get(c)
+                    .copied()
+                    .flatten()
+                    .filter(|&(_, count)| !node.is_leaf() && count <= merge_up_to);
                 if let Some((first, count)) = merged {
                     nodes[n4].set_lane(lane, node.aabb(), first, count);
                 } else if node.is_leaf() {
@@ -541,9 +552,9 @@ impl<const C: usize> Bvh<C> {
                 }
             }
         }
-        // Each inner node visited pushes at most `width` children and the
-        // next node is popped from them, so along a root-to-leaf path of
-        // `deepest` inner nodes the stack never exceeds
+        // Each inner node visited leaves at most `width − 1` children on the
+        // stack while its nearest child is visited, so along a root-to-leaf
+        // path of `deepest` inner nodes the stack never exceeds
         // (width − 1)·deepest + 1.
         let bvh = Self {
             nodes,
@@ -651,9 +662,9 @@ impl<const C: usize> Bvh<C> {
     /// (closest hit) or break (any hit); children whose entry exceeds the
     /// current `t_max` are skipped, equal entries are kept (so equal-`t`
     /// hits can be ordered by id).
-    /// `prefetch_leaf` is told of every leaf entered as soon as its box is
-    /// tested (when the node had other children to visit first), so that the
-    /// caller can ask for its triangles early.
+    /// `prefetch_leaf` is told the first slot of every leaf entered as soon
+    /// as its box is tested (when the node had other children to visit
+    /// first), so that the caller can ask for its triangles early.
     ///
     /// A tree of one leaf (a scene of one instance, a model of a few
     /// triangles) calls `leaf` with no box test at all: what the leaf holds
@@ -665,7 +676,7 @@ impl<const C: usize> Bvh<C> {
         ray: &BoxRay,
         t_min: f32,
         t_max: &mut f32,
-        prefetch_leaf: impl Fn(u32, u32),
+        prefetch_leaf: impl Fn(u32),
         mut leaf: impl FnMut(u32, u32, &mut f32) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         if let [root] = self.nodes.as_slice() {
@@ -717,7 +728,7 @@ impl<const C: usize> Bvh<C> {
                             let lines = std::mem::size_of::<Node<C>>() / 64;
                             prefetch(nodes.as_ptr().wrapping_add(p.child as usize), lines);
                         } else {
-                            prefetch_leaf(p.child, p.count);
+                            prefetch_leaf(p.child);
                         }
                     }
                 };
@@ -909,7 +920,7 @@ mod tests {
             ray,
             0.0,
             &mut f32::INFINITY.clone(),
-            |_, _| {},
+            |_| {},
             |f, c, _| {
                 (f..f + c).for_each(|s| seen[s as usize] += 1);
                 ControlFlow::Continue(())
@@ -1200,7 +1211,7 @@ mod tests {
                 &ray,
                 0.0,
                 &mut t_max,
-                |_, _| {},
+                |_| {},
                 |first, _, t_max| {
                     let leaf = bvh2.nodes[leaf_of_slot[first as usize]].aabb();
                     if let Some(t) = ray.entry(leaf, 0.0, *t_max) {
@@ -1290,7 +1301,7 @@ mod tests {
                 &ray,
                 0.0,
                 &mut f32::INFINITY.clone(),
-                |_, _| {},
+                |_| {},
                 |f, c, _| {
                     calls.push((f, c));
                     ControlFlow::Continue(())
@@ -1304,7 +1315,7 @@ mod tests {
             &away,
             0.0,
             &mut f32::INFINITY.clone(),
-            |_, _| {},
+            |_| {},
             |_, _, _| {
                 calls += 1;
                 ControlFlow::Continue(())

@@ -344,6 +344,7 @@ mod tests {
         let mesh = Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
         let mut scene = Scene::new();
         let model = scene.add_model(Model::new(mesh));
+        let id = scene.add_instance(model, Affine3A::IDENTITY).unwrap();
         let mut r = || rng.next_f32() * 2.0 - 1.0;
         let mut worst = 0.0f64;
         for case in 0..4000 {
@@ -356,8 +357,8 @@ mod tests {
                 Vec3::new(r() * 0.5, r() * 0.5, 1.0),
             ));
             let xf = Affine3A::from_scale_rotation_translation(scale, rotation, Vec3::ZERO) * shear;
-            let id = scene.add_instance(model, xf).unwrap();
-            let inst = scene.instance(id).unwrap().clone();
+            scene.set_transform(id, xf).unwrap();
+            let inst = scene.instance(id).unwrap();
             let edge = [1.0f32, 1e-4, 1e-10][case % 3];
             let c = Vec3::new(r(), r(), r()) * edge * 10.0;
             let corners = [
@@ -365,9 +366,11 @@ mod tests {
                 c + Vec3::new(r(), r(), r()) * edge,
                 c + Vec3::new(r(), r(), r()) * edge,
             ];
-            let n = world_geometric_normal(&inst, corners).as_dvec3();
+            let n = world_geometric_normal(inst, corners).as_dvec3();
             let sign = if inst.is_mirrored() { -1.0 } else { 1.0 };
-            let oracle = inst.normal_matrix.as_dmat3() * winding_normal(corners) * sign;
+            let m = inst.normal_matrix.as_dmat3();
+            let local = winding_normal(corners);
+            let oracle = m * local * sign;
             if oracle.length() == 0.0 {
                 assert_eq!(n, DVec3::ZERO, "case {case}");
                 continue;
@@ -378,8 +381,7 @@ mod tests {
                 n.length()
             );
             // How much the product amplifies rounding: |M|·|n̂| against |M·n̂|.
-            let m = inst.normal_matrix.as_dmat3();
-            let local = winding_normal(corners).normalize();
+            let local = local.normalize();
             let abs_m = glam::DMat3::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs());
             let kappa = (abs_m * local.abs()).length() / (m * local).length();
             let angle = n.angle_between(oracle) / (f32::EPSILON as f64 * kappa);

@@ -233,8 +233,9 @@ impl Model {
     ) -> ControlFlow<()> {
         let packets = &self.packets;
         // A leaf's first packet and the next lines: a whole packet, and the
-        // start of the next for leaves of more than four.
-        let prefetch_leaf = |first: u32, _count: u32| {
+        // start of the next for leaves of more than four (0, 2 or 3 lines
+        // were no faster).
+        let prefetch_leaf = |first: u32| {
             bvh::prefetch(packets.as_ptr().wrapping_add(first as usize / 4), 4);
         };
         self.bvh.traverse(

@@ -272,7 +272,7 @@ impl Scene {
             &world_box_ray,
             t_min,
             &mut t_max,
-            |_, _| {},
+            |_| {},
             |first, count, t_max| {
                 for &index in top.members(first, count) {
                     let Some(inst) = &self.instances[index as usize] else {
