@@ -326,18 +326,34 @@ struct BoxRays {
     /// Per axis, whether the direction is negative: `bounds[axis][negative]`
     /// is then the near plane (a `bool` index, so no bounds check).
     negative: [bool; 3],
+    /// The range's start in every lane.
+    t_min: Vec4,
 }
 
-impl BoxRays {
+/// The slab test of all of a node's children at once, as the walk asks it:
+/// one implementation per instruction set, the same verdicts and entry
+/// values from each (tested against the scalar [`BoxRay::entry`]).
+trait ChildBoxes {
+    /// The ray splatted for the lanes, from `t_min`.
+    fn new(ray: &BoxRay, t_min: f32) -> Self;
+    /// The entry distances of the node's children, four to a `Vec4`, and
+    /// the mask of the lanes the ray enters within `[t_min, t_max]` (bit
+    /// `l` for lane `l`).
+    fn entries<const C: usize>(&self, node: &Node<C>, t_max: f32) -> ([Vec4; C], u32);
+}
+
+impl ChildBoxes for BoxRays {
     /// Splats each component of `ray` across four lanes (exact copies: the
     /// lane test rounds exactly like the scalar one).
-    fn new(ray: &BoxRay) -> Self {
+    #[inline(always)]
+    fn new(ray: &BoxRay, t_min: f32) -> Self {
         let n = ray.negative;
         Self {
             origin: [0, 1, 2].map(|a| Vec4::splat(ray.origin[a])),
             inv_dir: [0, 1, 2].map(|a| Vec4::splat(ray.inv_dir[a])),
             inv_dir_exit: [0, 1, 2].map(|a| Vec4::splat(ray.inv_dir_exit[a])),
             negative: [n.test(0), n.test(1), n.test(2)],
+            t_min: Vec4::splat(t_min),
         }
     }
 
@@ -368,8 +384,8 @@ impl BoxRays {
     /// - Ties are kept: `entry ≤ exit` admits a box whose entry equals
     ///   `t_max`.
     #[inline(always)]
-    fn entries<const C: usize>(&self, node: &Node<C>, t_min: Vec4, t_max: f32) -> ([Vec4; C], u32) {
-        let mut entries = [t_min; C];
+    fn entries<const C: usize>(&self, node: &Node<C>, t_max: f32) -> ([Vec4; C], u32) {
+        let mut entries = [self.t_min; C];
         let mut mask = 0;
         for (k, entry) in entries.iter_mut().enumerate() {
             let mut exit = Vec4::splat(t_max);
@@ -383,6 +399,76 @@ impl BoxRays {
                 exit = t_far.min(exit);
             }
             mask |= entry.cmple(exit).bitmask() << (4 * k);
+        }
+        (entries, mask)
+    }
+}
+
+/// The same slab test eight lanes at a time in AVX's 256-bit registers:
+/// the same operations in the same order as [`BoxRays::entries`], so the
+/// same roundings, verdicts and entry values (AVX's `vmaxps`/`vminps`
+/// return their second operand on NaN exactly as SSE's do). For even `C`
+/// only: the walk chooses it only then, and only when the CPU has AVX.
+#[cfg(target_arch = "x86_64")]
+struct BoxRays8 {
+    origin: [std::arch::x86_64::__m256; 3],
+    inv_dir: [std::arch::x86_64::__m256; 3],
+    inv_dir_exit: [std::arch::x86_64::__m256; 3],
+    negative: [bool; 3],
+    t_min: std::arch::x86_64::__m256,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl ChildBoxes for BoxRays8 {
+    #[inline(always)]
+    fn new(ray: &BoxRay, t_min: f32) -> Self {
+        use std::arch::x86_64::_mm256_set1_ps;
+        // No closures (nor `array::map`) here or below: a closure is a
+        // function of its own, compiled without AVX, into which the
+        // intrinsics would not inline.
+        #[inline(always)]
+        fn splat(v: Vec3A) -> [std::arch::x86_64::__m256; 3] {
+            let [x, y, z] = v.to_array();
+            // SAFETY: only reached from `Bvh::walk_avx`, on a CPU with AVX.
+            unsafe { [_mm256_set1_ps(x), _mm256_set1_ps(y), _mm256_set1_ps(z)] }
+        }
+        let n = ray.negative;
+        Self {
+            origin: splat(ray.origin),
+            inv_dir: splat(ray.inv_dir),
+            inv_dir_exit: splat(ray.inv_dir_exit),
+            negative: [n.test(0), n.test(1), n.test(2)],
+            // SAFETY: as above.
+            t_min: unsafe { _mm256_set1_ps(t_min) },
+        }
+    }
+
+    #[inline(always)]
+    fn entries<const C: usize>(&self, node: &Node<C>, t_max: f32) -> ([Vec4; C], u32) {
+        use std::arch::x86_64::*;
+        let mut entries = [Vec4::ZERO; C];
+        let mut mask = 0;
+        for pair in 0..C / 2 {
+            // SAFETY: AVX as above; lanes `8·pair..8·pair + 8` of each plane
+            // are two adjacent `Vec4`s of the node, read unaligned-safe.
+            unsafe {
+                let mut entry = self.t_min;
+                let mut exit = _mm256_set1_ps(t_max);
+                for a in 0..3 {
+                    let neg = self.negative[a] as usize;
+                    let near = _mm256_loadu_ps(node.bounds[a][neg][2 * pair..].as_ptr().cast());
+                    let far = _mm256_loadu_ps(node.bounds[a][1 - neg][2 * pair..].as_ptr().cast());
+                    let t_near =
+                        _mm256_mul_ps(_mm256_sub_ps(near, self.origin[a]), self.inv_dir[a]);
+                    let t_far =
+                        _mm256_mul_ps(_mm256_sub_ps(far, self.origin[a]), self.inv_dir_exit[a]);
+                    entry = _mm256_max_ps(t_near, entry);
+                    exit = _mm256_min_ps(t_far, exit);
+                }
+                let hit = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(entry, exit)) as u32;
+                mask |= hit << (8 * pair);
+                _mm256_storeu_ps(entries[2 * pair..].as_mut_ptr().cast(), entry);
+            }
         }
         (entries, mask)
     }
@@ -685,12 +771,45 @@ impl<const C: usize> Bvh<C> {
                 return leaf(child, count, t_max);
             }
         }
-        let nodes = &self.nodes;
-        if nodes.is_empty() {
+        if self.nodes.is_empty() {
             return ControlFlow::Continue(());
         }
-        let ray = BoxRays::new(ray);
-        let t_min4 = Vec4::splat(t_min);
+        #[cfg(target_arch = "x86_64")]
+        if C % 2 == 0 && std::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX.
+            return unsafe { self.walk_avx(ray, t_min, t_max, prefetch_leaf, leaf) };
+        }
+        self.walk::<BoxRays>(ray, t_min, t_max, prefetch_leaf, leaf)
+    }
+
+    /// [`Bvh::walk`] with the slab test in AVX ([`BoxRays8`]), the whole
+    /// walk compiled for AVX so that the 256-bit operations inline.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn walk_avx(
+        &self,
+        ray: &BoxRay,
+        t_min: f32,
+        t_max: &mut f32,
+        prefetch_leaf: impl Fn(u32),
+        leaf: impl FnMut(u32, u32, &mut f32) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        self.walk::<BoxRays8>(ray, t_min, t_max, prefetch_leaf, leaf)
+    }
+
+    /// The walk of [`Bvh::traverse`] over a tree of at least one node, with
+    /// the slab test `L`.
+    #[inline(always)]
+    fn walk<L: ChildBoxes>(
+        &self,
+        ray: &BoxRay,
+        t_min: f32,
+        t_max: &mut f32,
+        prefetch_leaf: impl Fn(u32),
+        mut leaf: impl FnMut(u32, u32, &mut f32) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let nodes = &self.nodes;
+        let ray = L::new(ray, t_min);
         // Left uninitialised (zeroing it cost more than a node test per
         // traversal, callgrind). Bound: `stack_bound ≤ INLINE`
         // for trees up to 31 levels of 4-wide nodes (13 of 8-wide), else on
@@ -708,7 +827,7 @@ impl<const C: usize> Bvh<C> {
         let mut current = 0usize;
         loop {
             let node = &nodes[current];
-            let (entries, mask) = ray.entries(node, t_min4, *t_max);
+            let (entries, mask) = ray.entries(node, *t_max);
             if mask != 0 {
                 let entries = entries.map(|e| e.to_array());
                 let entry = entries.as_flattened();
@@ -1011,9 +1130,18 @@ mod tests {
         );
     }
 
-    /// The wide slab test against the scalar one, lane by lane, on a node
-    /// of `4·C` random boxes.
-    fn wide_test_equals_the_scalar_slab_test<const C: usize>() {
+    /// Whether this CPU runs [`BoxRays8`] (the AVX tests are skipped
+    /// where it does not, as the traversal never chooses it there).
+    fn has_avx() -> bool {
+        #[cfg(target_arch = "x86_64")]
+        return std::is_x86_feature_detected!("avx");
+        #[cfg(not(target_arch = "x86_64"))]
+        false
+    }
+
+    /// The wide slab test `L` against the scalar one, lane by lane, on a
+    /// node of `4·C` random boxes.
+    fn wide_test_equals_the_scalar_slab_test<const C: usize, L: ChildBoxes>() {
         // The oracle is `BoxRay::entry`, tested above on the faces and
         // ranges; the lane test must give the same verdict and the same
         // entry for every lane, including 0·∞ lanes (origins on the
@@ -1040,7 +1168,7 @@ mod tests {
             let ray = BoxRay::new(o, d);
             let t_min = [0.0, -f32::INFINITY, 0.5][(rng.next_f32() * 3.0) as usize];
             let t_max = [f32::INFINITY, 3.0, t_min][(rng.next_f32() * 3.0) as usize];
-            let (entries, mask) = BoxRays::new(&ray).entries(&node, Vec4::splat(t_min), t_max);
+            let (entries, mask) = L::new(&ray, t_min).entries(&node, t_max);
             for (lane, b) in boxes.iter().enumerate() {
                 let scalar = ray.entry(b, t_min, t_max);
                 assert_eq!(mask >> lane & 1 == 1, scalar.is_some(), "{b:?} {ray:?}");
@@ -1061,8 +1189,13 @@ mod tests {
 
     #[test]
     fn four_and_eight_lane_tests_equal_the_scalar_slab_test() {
-        wide_test_equals_the_scalar_slab_test::<1>();
-        wide_test_equals_the_scalar_slab_test::<2>();
+        wide_test_equals_the_scalar_slab_test::<1, BoxRays>();
+        wide_test_equals_the_scalar_slab_test::<2, BoxRays>();
+        #[cfg(target_arch = "x86_64")]
+        if has_avx() {
+            wide_test_equals_the_scalar_slab_test::<2, BoxRays8>();
+            wide_test_equals_the_scalar_slab_test::<4, BoxRays8>();
+        }
     }
 
     #[test]
@@ -1077,14 +1210,25 @@ mod tests {
                         continue;
                     }
                     for o in [Vec3A::ZERO, Vec3A::splat(-1e30), Vec3A::splat(3.0)] {
-                        let ray = BoxRays::new(&BoxRay::new(o, d));
+                        let ray = BoxRay::new(o, d);
                         for (t_min, t_max) in ranges {
-                            let (_, mask) =
-                                ray.entries(&Node::<1>::EMPTY, Vec4::splat(t_min), t_max);
-                            assert_eq!(mask, 0, "{o} {d} [{t_min}, {t_max}]");
-                            let (_, mask) =
-                                ray.entries(&Node::<2>::EMPTY, Vec4::splat(t_min), t_max);
-                            assert_eq!(mask, 0, "{o} {d} [{t_min}, {t_max}]");
+                            let masks = [
+                                BoxRays::new(&ray, t_min)
+                                    .entries(&Node::<1>::EMPTY, t_max)
+                                    .1,
+                                BoxRays::new(&ray, t_min)
+                                    .entries(&Node::<2>::EMPTY, t_max)
+                                    .1,
+                                #[cfg(target_arch = "x86_64")]
+                                if has_avx() {
+                                    BoxRays8::new(&ray, t_min)
+                                        .entries(&Node::<2>::EMPTY, t_max)
+                                        .1
+                                } else {
+                                    0
+                                },
+                            ];
+                            assert_eq!(masks, [0; _], "{o} {d} [{t_min}, {t_max}]");
                         }
                     }
                 }
@@ -1322,6 +1466,60 @@ mod tests {
             },
         );
         assert_eq!(calls, 0);
+    }
+
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn the_avx_walk_opens_the_same_leaves_in_the_same_order_as_the_sse_walk() {
+        // Oracle: the SSE walk (tested against the scalar slab test above),
+        // on the trees the engine builds (8-wide, small subtrees merged),
+        // closest-hit style: `t_max` shrinks to each leaf's entry, so the
+        // order of visits and every culling decision must agree.
+        if !has_avx() {
+            return;
+        }
+        let (_, bvh2) = soup(3000, BvhPreset::Medium);
+        let wide = Bvh8::collapse(&bvh2, 12);
+        let mut rng = crate::rng::SplitMix64::new(21);
+        let (mut visits, mut rays_in) = (0, 0);
+        for i in 0..2_000 {
+            // Aimed into the soup's cube, so that most rays enter.
+            let mut point = || Vec3A::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
+            let (o, target) = (point() * 30.0 - 10.0, point() * 10.0);
+            let ray = BoxRay::new(o, target - o);
+            // Every third ray keeps its whole range (all-hits style).
+            let shrink = i % 3 != 0;
+            let run = |avx: bool| {
+                let mut seen = Vec::new();
+                let mut t_max = f32::INFINITY;
+                let leaf = |first: u32, count: u32, t_max: &mut f32| {
+                    seen.push((first, count, t_max.to_bits()));
+                    if shrink {
+                        *t_max = if t_max.is_finite() {
+                            *t_max * 0.9
+                        } else {
+                            30.0
+                        };
+                    }
+                    ControlFlow::Continue(())
+                };
+                let _ = if avx {
+                    // SAFETY: `has_avx` above.
+                    unsafe { wide.walk_avx(&ray, 0.0, &mut t_max, |_| {}, leaf) }
+                } else {
+                    wide.walk::<BoxRays>(&ray, 0.0, &mut t_max, |_| {}, leaf)
+                };
+                seen
+            };
+            let sse = run(false);
+            assert_eq!(run(true), sse, "ray {i}");
+            visits += sse.len();
+            rays_in += usize::from(!sse.is_empty());
+        }
+        assert!(
+            rays_in > 500 && visits > 5_000,
+            "{rays_in} rays, {visits} leaves"
+        );
     }
 
     #[test]
