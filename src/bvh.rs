@@ -332,7 +332,7 @@ struct BoxRays {
 
 /// The slab test of all of a node's children at once, as the walk asks it:
 /// one implementation per instruction set, the same verdicts and entry
-/// values from each (tested against the scalar [`BoxRay::entry`]).
+/// values from each (tested against the scalar `BoxRay::entry`).
 trait ChildBoxes {
     /// The ray splatted for the lanes, from `t_min`.
     fn new(ray: &BoxRay, t_min: f32) -> Self;
@@ -756,6 +756,10 @@ impl<const C: usize> Bvh<C> {
     /// triangles) calls `leaf` with no box test at all: what the leaf holds
     /// tests itself more tightly (an instance's bounding sphere, a model's
     /// triangles), so the box would only repeat that work.
+    ///
+    /// The node test runs eight lanes at a time in AVX ([`BoxRays8`]) for
+    /// even `C` on a CPU that has it, else in `Vec4`s ([`BoxRays`]): the
+    /// same verdicts and entries, so the same visits in the same order.
     #[inline(always)]
     pub(crate) fn traverse(
         &self,
