@@ -474,6 +474,14 @@ impl ChildBoxes for BoxRays8 {
     }
 }
 
+/// Whether this CPU runs [`BoxRays8`] (std caches the answer: one load).
+/// The AVX tests are skipped where it does not, as the traversal never
+/// chooses it there.
+#[cfg(target_arch = "x86_64")]
+fn has_avx() -> bool {
+    std::is_x86_feature_detected!("avx")
+}
+
 /// Asks the cache for the `lines` 64-byte lines from `start` without
 /// waiting: the traversal names every child it will visit before it visits
 /// the first, so their loads overlap instead of queueing. A fixed count of
@@ -779,7 +787,7 @@ impl<const C: usize> Bvh<C> {
             return ControlFlow::Continue(());
         }
         #[cfg(target_arch = "x86_64")]
-        if C % 2 == 0 && std::is_x86_feature_detected!("avx") {
+        if C % 2 == 0 && has_avx() {
             // SAFETY: the CPU has AVX.
             return unsafe { self.walk_avx(ray, t_min, t_max, prefetch_leaf, leaf) };
         }
@@ -1132,15 +1140,6 @@ mod tests {
             culled.len(),
             &culled[..culled.len().min(5)]
         );
-    }
-
-    /// Whether this CPU runs [`BoxRays8`] (the AVX tests are skipped
-    /// where it does not, as the traversal never chooses it there).
-    fn has_avx() -> bool {
-        #[cfg(target_arch = "x86_64")]
-        return std::is_x86_feature_detected!("avx");
-        #[cfg(not(target_arch = "x86_64"))]
-        false
     }
 
     /// The wide slab test `L` against the scalar one, lane by lane, on a
