@@ -64,6 +64,15 @@ impl LocalRay {
     }
 }
 
+/// Prefetches the cache line of `data[index]`, if there is `data`.
+#[inline(always)]
+fn prefetch_element<T>(data: Option<&[T]>, index: usize) {
+    if let Some(data) = data {
+        // Prefetching never faults, so an index out of range costs nothing.
+        bvh::prefetch(data.as_ptr().wrapping_add(index), 1);
+    }
+}
+
 /// The most slots a small subtree may cover to become one leaf in the
 /// collapse ([`Bvh::collapse`]): three packets. Measured (bare picks,
 /// interleaved runs): 3–5 % faster on a 1e5-triangle model, 4–8 % on 1e6,
@@ -194,6 +203,36 @@ impl Model {
                 .get_or_init(|| self.mesh.generate_tangents(self.tangent_method))
                 .as_deref()
         })
+    }
+
+    /// Starts loading what the full record of a hit on mesh `triangle`
+    /// reads ([`Scene::cast_ray`]'s world point, UV and frame): the
+    /// triangle's index entry now, and each corner's normal, UV and tangent
+    /// as prefetches, so that these loads overlap the rest of the traversal
+    /// instead of following it one after the other. Tangents not yet
+    /// generated are not generated here. An index out of range does nothing.
+    ///
+    /// Measured (full picks, interleaved runs, 15 each): a 1e5-triangle
+    /// model median 701 → 574 ns, min 544 → 523; 3e5 triangles 896 → 774,
+    /// min 721 → 652; 1e3 triangles unchanged. The index entry alone
+    /// (without the corners) gained too little to tell from the noise.
+    ///
+    /// [`Scene::cast_ray`]: crate::Scene::cast_ray
+    #[inline(always)]
+    pub(crate) fn prefetch_record(&self, triangle: u32) {
+        let Some(corners) = self.mesh.triangles().get(triangle as usize) else {
+            return;
+        };
+        let tangents = self
+            .mesh
+            .tangents()
+            .or_else(|| self.generated_tangents.get()?.as_deref());
+        for &vertex in corners {
+            let vertex = vertex as usize;
+            prefetch_element(self.mesh.normals(), vertex);
+            prefetch_element(self.mesh.uvs(), vertex);
+            prefetch_element(tangents, vertex);
+        }
     }
 
     /// The mesh.
@@ -358,5 +397,21 @@ mod tests {
             "{touched} packets touched, fewest {fewest}"
         );
         eprintln!("teapot(8): {touched} packets touched, fewest {fewest}");
+    }
+
+    #[test]
+    fn prefetching_a_record_takes_any_triangle_index_and_any_attributes() {
+        // Guards `prefetch_record`'s look-ups: an index past the mesh (a
+        // removed or edited model's stale hit) returns, and a mesh without
+        // normals, UVs or tangents prefetches only what it has.
+        let bare =
+            Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).expect("one triangle");
+        let full = teapot_mesh(4);
+        for model in [Model::new(bare), Model::new(full)] {
+            model.tangents();
+            for triangle in [0, 1, model.mesh.triangles().len() as u32, u32::MAX] {
+                model.prefetch_record(triangle);
+            }
+        }
     }
 }

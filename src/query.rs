@@ -131,7 +131,7 @@ impl Scene {
         settings: &RayCastSettings,
         filter: impl Fn(InstanceId) -> bool,
     ) -> Option<Hit> {
-        let (index, mh) = self.closest(ray, settings, &filter)?;
+        let (index, mh) = self.closest(ray, settings, &filter, true)?;
         Some(self.hit_record(index, mh))
     }
 
@@ -141,17 +141,20 @@ impl Scene {
     /// Embree's `rtcIntersect1`. [`Scene::complete_hit`] turns it into the
     /// same [`Hit`] that `cast_ray` returns.
     pub fn cast_ray_bare(&self, ray: &Ray, settings: &RayCastSettings) -> Option<RayHit> {
-        let (index, mh) = self.closest(ray, settings, &all_instances)?;
+        let (index, mh) = self.closest(ray, settings, &all_instances, false)?;
         Some(self.ray_hit(index, self.hit_instance(index), &mh))
     }
 
     /// The closest kernel hit and its instance index. Equal `t` is broken
-    /// by the smaller (instance, triangle).
+    /// by the smaller (instance, triangle). With `for_record`, each hit that
+    /// becomes the best starts loading what its full record will read
+    /// (`Model::prefetch_record`).
     fn closest(
         &self,
         ray: &Ray,
         settings: &RayCastSettings,
         filter: &impl Fn(InstanceId) -> bool,
+        for_record: bool,
     ) -> Option<(u32, ModelHit)> {
         let mut best: Option<(u32, ModelHit)> = None;
         let _ = self.for_each_hit(ray, settings, filter, |index, mh, t_max| {
@@ -163,6 +166,10 @@ impl Scene {
                 }
             };
             if better {
+                if for_record {
+                    let model = self.hit_instance(index).model;
+                    self.models[model.0 as usize].prefetch_record(mh.triangle);
+                }
                 best = Some((index, mh));
                 *t_max = mh.hit.t;
             }
