@@ -41,6 +41,7 @@ mod default_scene;
 #[cfg(feature = "embree")]
 pub mod embree;
 mod hit;
+mod lanes;
 mod load;
 mod mesh;
 mod model;

@@ -11,12 +11,15 @@ use crate::bounds::{Aabb, BoundingSphere};
 use crate::bvh::{self, BoxRay, Bvh8, BvhPreset};
 use crate::mesh::Mesh;
 use crate::tangent::TangentMethod;
-use crate::triangle::{self, PacketHits, RayLanes, ShearedLanes, TriangleHit, TrianglePacket};
+use crate::triangle::{
+    self, Packed, PacketHits, RayLanes, ShearedLanes, TriangleHit, TrianglePacket,
+};
 
 /// A mesh ready for queries: the mesh behind an `Arc` (never copied per
 /// instance), an 8-wide BVH over its triangles (built by obvhs as a BVH2,
 /// then collapsed), the triangle corners laid out in BVH leaf order, four
-/// to a packet, for the 4-wide kernels, and a padded bounding sphere.
+/// to a packet, for the packet kernels (four lanes, or with AVX eight: a
+/// leaf's packets two at a time), and a padded bounding sphere.
 pub struct Model {
     mesh: Arc<Mesh>,
     bvh: Bvh8,
@@ -48,7 +51,7 @@ pub(crate) struct ModelHit {
     pub hit: TriangleHit,
 }
 
-/// A ray in model space, prepared for the chosen 4-wide kernel.
+/// A ray in model space, prepared for the chosen packet kernel.
 pub(crate) enum LocalRay {
     MollerTrumbore(RayLanes),
     Watertight(ShearedLanes),
@@ -56,10 +59,12 @@ pub(crate) enum LocalRay {
 
 impl LocalRay {
     #[inline(always)]
-    fn hits(&self, packet: &TrianglePacket, t_min: f32, t_max: f32) -> PacketHits {
+    fn hits<P: Packed>(&self, packet: &P, t_min: f32, t_max: f32) -> PacketHits<P::Lanes> {
         match self {
-            Self::MollerTrumbore(ray) => triangle::moller_trumbore4(ray, packet, t_min, t_max),
-            Self::Watertight(ray) => triangle::watertight4(ray, packet, t_min, t_max),
+            Self::MollerTrumbore(ray) => {
+                triangle::moller_trumbore_packet(ray, packet, t_min, t_max)
+            }
+            Self::Watertight(ray) => triangle::watertight_packet(ray, packet, t_min, t_max),
         }
     }
 }
@@ -284,36 +289,72 @@ impl Model {
             prefetch_leaf,
             |first, count, t_max| {
                 let (first, end) = (first as usize, (first + count) as usize);
-                let first_packet = first / 4;
-                for (i, packet) in packets[first_packet..end.div_ceil(4)].iter().enumerate() {
-                    // The lanes of this packet inside the leaf's slots.
-                    let base = 4 * (first_packet + i);
+                // The lanes of a packet test of `width` lanes from slot
+                // `base` that lie inside the leaf's slots.
+                let in_leaf = |base: usize, width: usize| {
                     let lo = first.saturating_sub(base);
-                    let hi = (end - base).min(4);
-                    let in_leaf = (1u32 << hi) - (1u32 << lo);
-                    let hits = ray.hits(packet, t_min, *t_max);
-                    let mut mask = hits.mask & in_leaf;
-                    while mask != 0 {
-                        let lane = mask.trailing_zeros() as usize;
-                        mask &= mask - 1;
-                        let hit = hits.hit(lane);
-                        // An earlier lane may have brought `t_max` nearer.
-                        if hit.t > *t_max {
-                            continue;
-                        }
-                        visit(
-                            ModelHit {
-                                triangle: self.primitive_indices[base + lane],
-                                corners: packet.triangle(lane),
-                                hit,
-                            },
-                            t_max,
-                        )?;
+                    let hi = (end - base).min(width);
+                    (1u32 << hi) - (1u32 << lo)
+                };
+                let first_packet = first / 4;
+                let last = end.div_ceil(4);
+                // With AVX, the leaf's packets two at a time (eight lanes),
+                // then the one left over.
+                #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+                let first_packet = {
+                    let mut packet = first_packet;
+                    while packet + 2 <= last {
+                        let pair: &[TrianglePacket; 2] =
+                            packets[packet..packet + 2].try_into().expect("two packets");
+                        let base = 4 * packet;
+                        let hits = ray.hits(pair, t_min, *t_max);
+                        self.visit_hits(pair, hits, base, in_leaf(base, 8), t_max, &mut visit)?;
+                        packet += 2;
                     }
+                    packet
+                };
+                for (i, one) in packets[first_packet..last].iter().enumerate() {
+                    let base = 4 * (first_packet + i);
+                    let hits = ray.hits(one, t_min, *t_max);
+                    self.visit_hits(one, hits, base, in_leaf(base, 4), t_max, &mut visit)?;
                 }
                 ControlFlow::Continue(())
             },
         )
+    }
+
+    /// Visits the kernel's `hits` on `packet` (lane 0 is slot `base`) in
+    /// the lanes of `in_leaf`, lane by lane, skipping those that an earlier
+    /// visit has put beyond `t_max`.
+    #[inline(always)]
+    fn visit_hits<P: Packed>(
+        &self,
+        packet: &P,
+        hits: PacketHits<P::Lanes>,
+        base: usize,
+        in_leaf: u32,
+        t_max: &mut f32,
+        visit: &mut impl FnMut(ModelHit, &mut f32) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let mut mask = hits.mask & in_leaf;
+        while mask != 0 {
+            let lane = mask.trailing_zeros() as usize;
+            mask &= mask - 1;
+            let hit = hits.hit(lane);
+            // An earlier lane may have brought `t_max` nearer.
+            if hit.t > *t_max {
+                continue;
+            }
+            visit(
+                ModelHit {
+                    triangle: self.primitive_indices[base + lane],
+                    corners: packet.triangle(lane),
+                    hit,
+                },
+                t_max,
+            )?;
+        }
+        ControlFlow::Continue(())
     }
 }
 

@@ -7,7 +7,11 @@
 //! `t ∈ [t_min, t_max]` inclusive, and no absolute epsilon anywhere (a fixed
 //! determinant epsilon rejects every triangle of a small mesh, FACTS.md).
 
-use glam::{BVec4A, DVec2, Mat3A, Vec3, Vec3A, Vec4};
+use glam::{DVec2, Mat3A, Vec3, Vec3A, Vec4};
+
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+use crate::lanes::F32x8;
+use crate::lanes::Lanes;
 
 /// The small record traversal carries; the full surface record is built once
 /// for the winner only.
@@ -176,10 +180,11 @@ pub fn watertight(
     })
 }
 
-/// Four triangles side by side for the 4-wide kernels ([`moller_trumbore4`],
-/// [`watertight4`]): `corner[k][axis]` holds, lane by lane, coordinate
-/// `axis` of corner `k` of four triangles (structure of arrays, 144 bytes,
-/// the same 36 bytes per triangle as `[Vec3; 3]`). Unused lanes hold zeros.
+/// Four triangles side by side for the packet kernels
+/// ([`moller_trumbore_packet`], [`watertight_packet`]): `corner[k][axis]`
+/// holds, lane by lane, coordinate `axis` of corner `k` of four triangles
+/// (structure of arrays, 144 bytes, the same 36 bytes per triangle as
+/// `[Vec3; 3]`). Unused lanes hold zeros.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct TrianglePacket {
     corner: [[Vec4; 3]; 3],
@@ -199,9 +204,28 @@ impl TrianglePacket {
         }
         Self { corner }
     }
+}
 
+/// Triangles side by side in the lanes of [`Packed::Lanes`]: one
+/// [`TrianglePacket`] (four lanes) or, with AVX, two adjacent ones (eight:
+/// the first packet's triangles in lanes 0–3).
+pub(crate) trait Packed {
+    /// The lanes the kernels run on.
+    type Lanes: Lanes;
+    /// Coordinate `axis` of corner `k`, lane by lane.
+    fn corner(&self, k: usize, axis: usize) -> Self::Lanes;
     /// The corners of the triangle in `lane`, exactly as packed.
-    pub(crate) fn triangle(&self, lane: usize) -> [Vec3; 3] {
+    fn triangle(&self, lane: usize) -> [Vec3; 3];
+}
+
+impl Packed for TrianglePacket {
+    type Lanes = Vec4;
+    #[inline(always)]
+    fn corner(&self, k: usize, axis: usize) -> Vec4 {
+        self.corner[k][axis]
+    }
+    #[inline(always)]
+    fn triangle(&self, lane: usize) -> [Vec3; 3] {
         let corner = |k: usize| {
             let c = &self.corner[k];
             Vec3::new(c[0][lane], c[1][lane], c[2][lane])
@@ -210,31 +234,45 @@ impl TrianglePacket {
     }
 }
 
-/// What a 4-wide kernel found: bit `i` of `mask` is set when the triangle in
+#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+impl Packed for [TrianglePacket; 2] {
+    type Lanes = F32x8;
+    #[inline(always)]
+    fn corner(&self, k: usize, axis: usize) -> F32x8 {
+        F32x8::from_halves(self[0].corner[k][axis], self[1].corner[k][axis])
+    }
+    #[inline(always)]
+    fn triangle(&self, lane: usize) -> [Vec3; 3] {
+        self[lane / 4].triangle(lane % 4)
+    }
+}
+
+/// What a packet kernel found: bit `i` of `mask` is set when the triangle in
 /// lane `i` is hit; the lanes of `t`, `u`, `v` and the bits of `front` then
 /// hold its [`TriangleHit`] (meaningless elsewhere).
 #[derive(Clone, Copy, Debug)]
-pub(crate) struct PacketHits {
+pub(crate) struct PacketHits<L> {
     pub mask: u32,
-    t: Vec4,
-    u: Vec4,
-    v: Vec4,
+    t: L,
+    u: L,
+    v: L,
     front: u32,
 }
 
-impl PacketHits {
+impl<L: Lanes> PacketHits<L> {
     /// The hit in `lane` (whose `mask` bit is set).
+    #[inline(always)]
     pub(crate) fn hit(&self, lane: usize) -> TriangleHit {
         TriangleHit {
-            t: self.t[lane],
-            u: self.u[lane],
-            v: self.v[lane],
+            t: self.t.lane(lane),
+            u: self.u.lane(lane),
+            v: self.v.lane(lane),
             front_face: self.front & (1 << lane) != 0,
         }
     }
 }
 
-/// A ray splatted for the 4-wide kernels: each component of the origin and
+/// A ray splatted for the packet kernels: each component of the origin and
 /// of the direction in every lane (exact copies).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct RayLanes {
@@ -251,15 +289,31 @@ impl RayLanes {
     }
 }
 
+/// Three splatted components repeated to the width of `L`.
+#[inline(always)]
+fn repeat<L: Lanes>(v: &[Vec4; 3]) -> [L; 3] {
+    [L::repeat(v[0]), L::repeat(v[1]), L::repeat(v[2])]
+}
+
+/// The three coordinates of corner `k`, lane by lane.
+#[inline(always)]
+fn corner<P: Packed>(packet: &P, k: usize) -> [P::Lanes; 3] {
+    [
+        packet.corner(k, 0),
+        packet.corner(k, 1),
+        packet.corner(k, 2),
+    ]
+}
+
 /// `(x0·y0 + x1·y1) + x2·y2` lane by lane: glam's `Vec3A::dot` order.
 #[inline(always)]
-fn dot(x: [Vec4; 3], y: [Vec4; 3]) -> Vec4 {
+fn dot<L: Lanes>(x: [L; 3], y: [L; 3]) -> L {
     x[0] * y[0] + x[1] * y[1] + x[2] * y[2]
 }
 
 /// `x × y` lane by lane, each component `a·b − c·d` as glam's `Vec3A::cross`.
 #[inline(always)]
-fn cross(x: [Vec4; 3], y: [Vec4; 3]) -> [Vec4; 3] {
+fn cross<L: Lanes>(x: [L; 3], y: [L; 3]) -> [L; 3] {
     [
         x[1] * y[2] - x[2] * y[1],
         x[2] * y[0] - x[0] * y[2],
@@ -268,55 +322,57 @@ fn cross(x: [Vec4; 3], y: [Vec4; 3]) -> [Vec4; 3] {
 }
 
 #[inline(always)]
-fn sub(x: [Vec4; 3], y: [Vec4; 3]) -> [Vec4; 3] {
+fn sub<L: Lanes>(x: [L; 3], y: [L; 3]) -> [L; 3] {
     [x[0] - y[0], x[1] - y[1], x[2] - y[2]]
 }
 
-/// [`moller_trumbore`] on four triangles at once: lane by lane the same
-/// operations in the same order, so the same verdicts and the same `t`, `u`,
-/// `v` bit for bit (tested against the scalar kernel).
+/// [`moller_trumbore`] on a packet's triangles at once: lane by lane the
+/// same operations in the same order, so the same verdicts and the same
+/// `t`, `u`, `v` bit for bit (tested against the scalar kernel, at four and
+/// eight lanes).
 #[inline(always)]
-pub(crate) fn moller_trumbore4(
+pub(crate) fn moller_trumbore_packet<P: Packed>(
     ray: &RayLanes,
-    packet: &TrianglePacket,
+    packet: &P,
     t_min: f32,
     t_max: f32,
-) -> PacketHits {
-    let [v0, v1, v2] = packet.corner;
-    let d = ray.direction;
+) -> PacketHits<P::Lanes> {
+    let [v0, v1, v2] = [corner(packet, 0), corner(packet, 1), corner(packet, 2)];
+    let d = repeat(&ray.direction);
     let e1 = sub(v1, v0);
     let e2 = sub(v2, v0);
     let p = cross(d, e2);
     let det = dot(e1, p);
-    let inv_det = Vec4::ONE / det;
-    let s = sub(ray.origin, v0);
+    let one = P::Lanes::splat(1.0);
+    let inv_det = one / det;
+    let s = sub(repeat(&ray.origin), v0);
     let u = dot(s, p) * inv_det;
     let q = cross(s, e1);
     let v = dot(d, q) * inv_det;
     let t = dot(e2, q) * inv_det;
-    let zero = Vec4::ZERO;
+    let zero = P::Lanes::splat(0.0);
     let hit = det.cmpne(zero)
         & u.cmpge(zero)
-        & u.cmple(Vec4::ONE)
+        & u.cmple(one)
         & v.cmpge(zero)
-        & (u + v).cmple(Vec4::ONE)
+        & (u + v).cmple(one)
         & in_range(t, t_min, t_max);
     PacketHits {
-        mask: hit.bitmask(),
+        mask: P::Lanes::bitmask(hit),
         t,
         u,
         v,
-        front: det.cmpgt(zero).bitmask(),
+        front: P::Lanes::bitmask(det.cmpgt(zero)),
     }
 }
 
 /// `t_min ≤ t ≤ t_max` lane by lane (false for NaN).
 #[inline(always)]
-fn in_range(t: Vec4, t_min: f32, t_max: f32) -> BVec4A {
-    t.cmpge(Vec4::splat(t_min)) & t.cmple(Vec4::splat(t_max))
+fn in_range<L: Lanes>(t: L, t_min: f32, t_max: f32) -> L::Mask {
+    t.cmpge(L::splat(t_min)) & t.cmple(L::splat(t_max))
 }
 
-/// A [`ShearedRay`] splatted for [`watertight4`].
+/// A [`ShearedRay`] splatted for [`watertight_packet`].
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct ShearedLanes {
     /// The origin's components, in the order `kx, ky, kz`.
@@ -339,69 +395,70 @@ impl ShearedLanes {
     }
 }
 
-/// [`watertight`] on four triangles at once: lane by lane the same
+/// [`watertight`] on a packet's triangles at once: lane by lane the same
 /// operations in the same order (the shear's multiplications by 1 and
 /// additions of 0 are exact, so they are left out), hence the same verdicts
 /// and the same `t`, `u`, `v` bit for bit (tested against the scalar
-/// kernel), and watertight in the same way. Lanes with an edge function of
-/// exactly 0 get the scalar kernel's f64 recomputation.
+/// kernel, at four and eight lanes), and watertight in the same way. Lanes
+/// with an edge function of exactly 0 get the scalar kernel's f64
+/// recomputation.
 #[inline(always)]
-pub(crate) fn watertight4(
+pub(crate) fn watertight_packet<P: Packed>(
     ray: &ShearedLanes,
-    packet: &TrianglePacket,
+    packet: &P,
     t_min: f32,
     t_max: f32,
-) -> PacketHits {
+) -> PacketHits<P::Lanes> {
     let [kx, ky, kz] = ray.axes;
-    // By reference: the corner is read from the packet at the permuted
-    // axes (by value, it was copied to the stack first for the indexing).
-    let sheared = |c: &[Vec4; 3]| {
-        let x = c[kx] - ray.origin[0];
-        let y = c[ky] - ray.origin[1];
-        let z = c[kz] - ray.origin[2];
-        [x + ray.shear[0] * z, y + ray.shear[1] * z, ray.shear[2] * z]
+    let origin = repeat::<P::Lanes>(&ray.origin);
+    let shear = repeat::<P::Lanes>(&ray.shear);
+    // The corner read from the packet at the permuted axes.
+    let sheared = |k: usize| {
+        let x = packet.corner(k, kx) - origin[0];
+        let y = packet.corner(k, ky) - origin[1];
+        let z = packet.corner(k, kz) - origin[2];
+        [x + shear[0] * z, y + shear[1] * z, shear[2] * z]
     };
-    // Three calls, not `corner.map`: array `map` is not inlined here
-    // (callgrind: a third of the kernel's instructions).
-    let [a, b, c] = [
-        sheared(&packet.corner[0]),
-        sheared(&packet.corner[1]),
-        sheared(&packet.corner[2]),
-    ];
+    // Three calls, not `map`: array `map` is not inlined here (callgrind: a
+    // third of the kernel's instructions).
+    let [a, b, c] = [sheared(0), sheared(1), sheared(2)];
     let mut u = c[0] * b[1] - c[1] * b[0];
     let mut v = a[0] * c[1] - a[1] * c[0];
     let mut w = b[0] * a[1] - b[1] * a[0];
-    let zero = Vec4::ZERO;
-    let mut exact_zero = (u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero)).bitmask();
+    let zero = P::Lanes::splat(0.0);
+    let mut exact_zero = P::Lanes::bitmask(u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero));
     while exact_zero != 0 {
         let lane = exact_zero.trailing_zeros() as usize;
         exact_zero &= exact_zero - 1;
-        let xy = |p: [Vec4; 3]| [p[0][lane], p[1][lane]];
-        [u[lane], v[lane], w[lane]] = edge_functions_f64(xy(a), xy(b), xy(c));
+        let xy = |p: [P::Lanes; 3]| [p[0].lane(lane), p[1].lane(lane)];
+        let [ul, vl, wl] = edge_functions_f64(xy(a), xy(b), xy(c));
+        u.set_lane(lane, ul);
+        v.set_lane(lane, vl);
+        w.set_lane(lane, wl);
     }
     let negative = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
     let positive = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
     let det = u + v + w;
     let t_scaled = u * a[2] + v * b[2] + w * c[2];
-    let inv_det = Vec4::ONE / det;
+    let inv_det = P::Lanes::splat(1.0) / det;
     let t = t_scaled * inv_det;
     let hit = !(negative & positive)
         & det.cmpne(zero)
-        & det.abs().cmplt(Vec4::INFINITY)
+        & det.abs().cmplt(P::Lanes::splat(f32::INFINITY))
         & in_range(t, t_min, t_max);
     PacketHits {
-        mask: hit.bitmask(),
+        mask: P::Lanes::bitmask(hit),
         t,
         u: v * inv_det,
         v: w * inv_det,
-        front: det.cmpgt(zero).bitmask(),
+        front: P::Lanes::bitmask(det.cmpgt(zero)),
     }
 }
 
 /// The watertight kernel's edge functions `U`, `V`, `W` of the sheared
 /// corners' `(x, y)`, recomputed in f64 (the f32 products are exact there),
 /// for when one rounded to exactly 0 in f32 and its sign must be the true
-/// one. Shared by [`watertight`] and [`watertight4`].
+/// one. Shared by [`watertight`] and [`watertight_packet`].
 fn edge_functions_f64(a: [f32; 2], b: [f32; 2], c: [f32; 2]) -> [f32; 3] {
     let [a, b, c] = [a, b, c].map(|p| DVec2::new(p[0] as f64, p[1] as f64));
     [
@@ -597,10 +654,11 @@ mod tests {
         eprintln!("shared-edge leaks: Möller–Trumbore {mt_leaks} of {checked}, watertight 0");
     }
 
-    /// The 4-wide kernels must give, lane by lane, exactly the scalar
-    /// kernels' answers (the model traversal runs only the 4-wide ones, so
-    /// every watertightness and accuracy property of the scalar kernels
-    /// depends on this). Rays are random, aimed at a lane's shared edges and
+    /// The packet kernels must give, lane by lane, exactly the scalar
+    /// kernels' answers, at four lanes and (with AVX) at eight, two packets
+    /// at once (the model traversal runs only the packet kernels, so every
+    /// watertightness and accuracy property of the scalar kernels depends
+    /// on this). Rays are random, aimed at a lane's shared edges and
     /// vertices (the exact-zero f64 path), axis-aligned (zero direction
     /// components) and far from the origin.
     #[test]
@@ -650,8 +708,19 @@ mod tests {
             };
             let sheared = ShearedRay::new(o, d);
             let lanes = ShearedLanes::new(o, d);
-            let wt4 = watertight4(&lanes, &packet, t_min, t_max);
-            let mt4 = moller_trumbore4(&RayLanes::new(o, d), &packet, t_min, t_max);
+            let ray_lanes = RayLanes::new(o, d);
+            let wt4 = watertight_packet(&lanes, &packet, t_min, t_max);
+            let mt4 = moller_trumbore_packet(&ray_lanes, &packet, t_min, t_max);
+            #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+            let (pair, wt8, mt8) = {
+                // The second packet: the same triangles in the opposite lane
+                // order, so that each is tested in both halves of the eight
+                // lanes.
+                let pair = [packet, TrianglePacket::new(tris.iter().rev().copied())];
+                let wt8 = watertight_packet(&lanes, &pair, t_min, t_max);
+                let mt8 = moller_trumbore_packet(&ray_lanes, &pair, t_min, t_max);
+                (pair, wt8, mt8)
+            };
             for (lane, tri) in tris.iter().enumerate() {
                 assert_eq!(packet.triangle(lane), *tri);
                 let c = tri.map(Vec3A::from);
@@ -668,6 +737,18 @@ mod tests {
                     let packed_hit = (packed.mask & (1 << lane) != 0).then(|| packed.hit(lane));
                     assert_eq!(scalar, packed_hit, "case {case} lane {lane}");
                     hits += scalar.is_some() as usize;
+                }
+                #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+                for lane8 in [lane, 7 - lane] {
+                    assert_eq!(pair.triangle(lane8), *tri);
+                    for (scalar, packed) in [
+                        (watertight(&sheared, c, t_min, t_max), wt8),
+                        (moller_trumbore(o, d, c, t_min, t_max), mt8),
+                    ] {
+                        let packed_hit =
+                            (packed.mask & (1 << lane8) != 0).then(|| packed.hit(lane8));
+                        assert_eq!(scalar, packed_hit, "case {case} lane {lane8} of eight");
+                    }
                 }
             }
         }
