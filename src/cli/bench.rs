@@ -1,7 +1,9 @@
 //! `raypick bench`: every method on the same rays, side by side in one
 //! process, over the scene ladder. Times are medians and p99 of single
 //! picks after a warm-up, for the fast methods the medians over rounds
-//! ([`repeated_latencies`]); ratios are against raypick in the same run.
+//! ([`repeated_latencies`]), net of the harness's own cost per timed pick
+//! (an empty pick measured in the same rounds); ratios are against raypick
+//! in the same run.
 
 use std::io::Write;
 use std::path::Path;
@@ -39,6 +41,10 @@ struct Row {
     build_ms: f64,
     bytes_per_triangle: f64,
     picks: usize,
+    /// What the harness itself costs per timed pick (the clock read and the
+    /// call), measured as an empty pick in the same rounds and already
+    /// subtracted from `median_ns` and `p99_ns`.
+    harness_ns: f64,
 }
 
 /// The ladder plus (100, 1e3), so that 1e2 and 1e5 instances of the
@@ -91,8 +97,9 @@ fn latency(
     (at(0.5), at(0.99), ns.len())
 }
 
-/// How many times [`repeated_latencies`] measures every fast method.
-const ROUNDS: usize = 5;
+/// How many times [`repeated_latencies`] measures every fast method (a
+/// round of one method takes a few milliseconds).
+const ROUNDS: usize = 15;
 
 /// Median and p99 of single-pick latencies of every method in `picks`, all
 /// over the same `rays`: `ROUNDS` rounds, each running every method over
@@ -219,12 +226,15 @@ pub fn run(args: &BenchArgs, out: &mut impl Write) -> Result<(), String> {
         let rays = camera_rays(&w.scene, &w.camera, picks, 2);
         let tris = w.scene.models()[0].mesh().triangles().len();
         let methods = methods(&w);
-        let fast: Vec<&dyn Fn(&Ray) -> bool> = methods
-            .iter()
-            .filter(|m| !m.brute_force)
-            .map(|m| &*m.pick)
+        // First an empty pick: what the timing itself costs (a clock read
+        // and the call through `dyn Fn`, about 20 ns here), measured in the
+        // same rounds as the methods and subtracted from each.
+        let empty = |_: &Ray| false;
+        let fast: Vec<&dyn Fn(&Ray) -> bool> = std::iter::once(&empty as &dyn Fn(&Ray) -> bool)
+            .chain(methods.iter().filter(|m| !m.brute_force).map(|m| &*m.pick))
             .collect();
         let mut fast_latencies = repeated_latencies(&fast, &rays, warmup).into_iter();
+        let (harness_ns, _, _) = fast_latencies.next().expect("the empty pick");
         for m in &methods {
             let (median_ns, p99_ns, n) = if m.brute_force {
                 latency(&*m.pick, &rays, 1, 2.0)
@@ -235,11 +245,12 @@ pub fn run(args: &BenchArgs, out: &mut impl Write) -> Result<(), String> {
                 instances,
                 triangles: tris,
                 method: m.name,
-                median_ns,
-                p99_ns,
+                median_ns: (median_ns - harness_ns).max(0.0),
+                p99_ns: (p99_ns - harness_ns).max(0.0),
                 build_ms: m.build_ms,
                 bytes_per_triangle: m.bytes_per_triangle,
                 picks: n,
+                harness_ns,
             };
             if args.json {
                 writeln!(
@@ -327,6 +338,14 @@ fn render_table(rows: &[Row], throughput: &[(usize, usize, (f64, f64, usize))]) 
             }
         );
     }
+    let harness = rows.iter().map(|r| r.harness_ns);
+    let (lo, hi) = (
+        harness.clone().fold(f64::INFINITY, f64::min),
+        harness.fold(0.0, f64::max),
+    );
+    s += &format!(
+        "\nLatencies are net of the harness's own cost per timed pick (a clock read and a call; an empty pick in the same rounds): {lo:.0}–{hi:.0} ns over the rungs.\n"
+    );
     s += "\n| instances | triangles/model | instanced triangles | speedup over view-relative | speedup over view-naive | raypick-bare / embree | raypick-watertight / embree-hit |\n|---:|---:|---:|---:|---:|---:|---:|\n";
     let mut rungs: Vec<(usize, usize)> = rows.iter().map(|r| (r.instances, r.triangles)).collect();
     rungs.dedup();
