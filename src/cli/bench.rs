@@ -5,6 +5,7 @@
 //! (an empty pick measured in the same rounds); ratios are against raypick
 //! in the same run.
 
+use std::hint::black_box;
 use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
@@ -60,7 +61,10 @@ const FULL: [(usize, usize); 7] = [
 ];
 const QUICK: [(usize, usize); 4] = [(1, 1_000), (1, 100_000), (100, 10_000), (10_000, 1_000)];
 
-/// A method under test: a name and a pick.
+/// A method under test: a name and a pick. Each pick passes its whole
+/// answer through `black_box` before testing it for a hit: the build inlines
+/// across crates (fat LTO), and a pick reduced to `is_some()` would let the
+/// compiler drop the record it never reads.
 struct Method<'a> {
     name: &'static str,
     pick: Box<dyn Fn(&Ray) -> bool + 'a>,
@@ -80,13 +84,13 @@ fn latency(
     budget_s: f64,
 ) -> (f64, f64, usize) {
     for r in rays.iter().cycle().take(warmup) {
-        std::hint::black_box(pick(r));
+        black_box(pick(r));
     }
     let start = Instant::now();
     let mut ns = Vec::with_capacity(rays.len());
     for r in rays {
         let t = Instant::now();
-        std::hint::black_box(pick(r));
+        black_box(pick(r));
         ns.push(t.elapsed().as_nanos() as f64);
         if start.elapsed().as_secs_f64() > budget_s && ns.len() >= 3 {
             break;
@@ -145,9 +149,11 @@ fn methods(w: &Workload) -> Vec<Method<'_>> {
     let engine = |name, kernel| Method {
         name,
         pick: Box::new(move |r: &Ray| {
-            w.scene
-                .cast_ray(r, &RayCastSettings::default().with_kernel(kernel))
-                .is_some()
+            black_box(
+                w.scene
+                    .cast_ray(r, &RayCastSettings::default().with_kernel(kernel)),
+            )
+            .is_some()
         }),
         build_ms,
         bytes_per_triangle: bytes,
@@ -158,9 +164,7 @@ fn methods(w: &Workload) -> Vec<Method<'_>> {
     let bare = Method {
         name: "raypick-bare",
         pick: Box::new(move |r: &Ray| {
-            w.scene
-                .cast_ray_bare(r, &RayCastSettings::default())
-                .is_some()
+            black_box(w.scene.cast_ray_bare(r, &RayCastSettings::default())).is_some()
         }),
         build_ms,
         bytes_per_triangle: bytes,
@@ -168,7 +172,9 @@ fn methods(w: &Workload) -> Vec<Method<'_>> {
     };
     let view = |name, flavour| Method {
         name,
-        pick: Box::new(move |r: &Ray| pick_view_space(&w.scene, &w.camera, r, flavour).is_some()),
+        pick: Box::new(move |r: &Ray| {
+            black_box(pick_view_space(&w.scene, &w.camera, r, flavour)).is_some()
+        }),
         build_ms: 0.0,
         bytes_per_triangle: 0.0,
         brute_force: true,
@@ -192,7 +198,9 @@ fn methods(w: &Workload) -> Vec<Method<'_>> {
         let bare = embree.clone();
         methods.push(Method {
             name: "embree",
-            pick: Box::new(move |r: &Ray| bare.cast_ray(r, 0.0, f32::INFINITY).is_some()),
+            pick: Box::new(move |r: &Ray| {
+                black_box(bare.cast_ray(r, 0.0, f32::INFINITY)).is_some()
+            }),
             build_ms,
             bytes_per_triangle,
             brute_force: false,
@@ -202,9 +210,7 @@ fn methods(w: &Workload) -> Vec<Method<'_>> {
         methods.push(Method {
             name: "embree-hit",
             pick: Box::new(move |r: &Ray| {
-                embree
-                    .cast_ray_hit(&w.scene, r, 0.0, f32::INFINITY)
-                    .is_some()
+                black_box(embree.cast_ray_hit(&w.scene, r, 0.0, f32::INFINITY)).is_some()
             }),
             build_ms,
             bytes_per_triangle,
@@ -280,7 +286,7 @@ fn batch_throughput(w: &Workload, rays: &[Ray]) -> (f64, f64, usize) {
     let settings = RayCastSettings::default();
     let cast = |rays: &[Ray]| {
         for r in rays {
-            std::hint::black_box(w.scene.cast_ray(r, &settings));
+            black_box(w.scene.cast_ray(r, &settings));
         }
     };
     // Enough repetitions for about 0.2 s on one thread, so thread start-up
