@@ -23,13 +23,10 @@ use crate::triangle::{
 pub struct Model {
     mesh: Arc<Mesh>,
     bvh: Bvh8,
-    /// Mesh triangle of each leaf slot (the BVH2's `primitive_indices`).
-    primitive_indices: Vec<u32>,
-    /// Triangle corners in leaf order, four slots to a packet: slot `i` is
-    /// lane `i % 4` of packet `i / 4` and mesh triangle
-    /// `primitive_indices[i]`. Packets run across leaf boundaries (no
-    /// padding, so no memory beyond 36 B per triangle): a leaf's test masks
-    /// the lanes outside its slot range. The leaves are laid out in
+    /// Triangle corners and mesh triangle ids in leaf order, four slots to
+    /// a packet: slot `i` is lane `i % 4` of packet `i / 4`. Packets run
+    /// across leaf boundaries (no padding, so no memory beyond 40 B per
+    /// triangle): a leaf's test masks the lanes outside its slot range. The leaves are laid out in
     /// [`packing_order`], so that a leaf touches `⌈count/4⌉` packets.
     packets: Vec<TrianglePacket>,
     aabb: Aabb,
@@ -164,21 +161,23 @@ impl Model {
         // The BVH2's nodes are dropped after the collapse: only its leaf
         // order (`primitive_indices`) is kept.
         let mut bvh = Bvh8::collapse(&bvh2, MERGED_LEAF_SLOTS);
-        let primitive_indices = packed_slots(&mut bvh, &bvh2.primitive_indices);
-        let packets: Vec<TrianglePacket> = primitive_indices
+        let slots = packed_slots(&mut bvh, &bvh2.primitive_indices);
+        let packets: Vec<TrianglePacket> = slots
             .chunks(4)
             .map(|slots| {
-                TrianglePacket::new(slots.iter().map(|&i| mesh.triangle_positions(i as usize)))
+                TrianglePacket::new(
+                    slots
+                        .iter()
+                        .map(|&i| (i, mesh.triangle_positions(i as usize))),
+                )
             })
             .collect();
-        let leaf_bytes = std::mem::size_of_val(packets.as_slice())
-            + std::mem::size_of_val(primitive_indices.as_slice());
+        let leaf_bytes = std::mem::size_of_val(packets.as_slice());
         let bvh = bvh.prefetch_when(leaf_bytes);
         let aabb = Aabb::from_points(mesh.positions().iter().copied());
         let sphere = BoundingSphere::from_points(mesh.positions());
         Self {
             bvh,
-            primitive_indices,
             packets,
             aabb,
             sphere,
@@ -259,9 +258,7 @@ impl Model {
     /// itself not counted).
     pub fn bvh_bytes(&self) -> usize {
         use std::mem::size_of_val;
-        self.bvh.bytes()
-            + size_of_val(self.primitive_indices.as_slice())
-            + size_of_val(self.packets.as_slice())
+        self.bvh.bytes() + size_of_val(self.packets.as_slice())
     }
 
     /// Visits every triangle the local ray meets in `[t_min, t_max]`, leaves
@@ -308,7 +305,7 @@ impl Model {
                             packets[packet..packet + 2].try_into().expect("two packets");
                         let base = 4 * packet;
                         let hits = ray.hits(pair, t_min, *t_max);
-                        self.visit_hits(pair, hits, base, in_leaf(base, 8), t_max, &mut visit)?;
+                        visit_hits(pair, hits, in_leaf(base, 8), t_max, &mut visit)?;
                         packet += 2;
                     }
                     packet
@@ -316,46 +313,43 @@ impl Model {
                 for (i, one) in packets[first_packet..last].iter().enumerate() {
                     let base = 4 * (first_packet + i);
                     let hits = ray.hits(one, t_min, *t_max);
-                    self.visit_hits(one, hits, base, in_leaf(base, 4), t_max, &mut visit)?;
+                    visit_hits(one, hits, in_leaf(base, 4), t_max, &mut visit)?;
                 }
                 ControlFlow::Continue(())
             },
         )
     }
+}
 
-    /// Visits the kernel's `hits` on `packet` (lane 0 is slot `base`) in
-    /// the lanes of `in_leaf`, lane by lane, skipping those that an earlier
-    /// visit has put beyond `t_max`.
-    #[inline(always)]
-    fn visit_hits<P: Packed>(
-        &self,
-        packet: &P,
-        hits: PacketHits<P::Lanes>,
-        base: usize,
-        in_leaf: u32,
-        t_max: &mut f32,
-        visit: &mut impl FnMut(ModelHit, &mut f32) -> ControlFlow<()>,
-    ) -> ControlFlow<()> {
-        let mut mask = hits.mask & in_leaf;
-        while mask != 0 {
-            let lane = mask.trailing_zeros() as usize;
-            mask &= mask - 1;
-            let hit = hits.hit(lane);
-            // An earlier lane may have brought `t_max` nearer.
-            if hit.t > *t_max {
-                continue;
-            }
-            visit(
-                ModelHit {
-                    triangle: self.primitive_indices[base + lane],
-                    corners: packet.triangle(lane),
-                    hit,
-                },
-                t_max,
-            )?;
+/// Visits the kernel's `hits` on `packet` in the lanes of `in_leaf`, lane
+/// by lane, skipping those that an earlier visit has put beyond `t_max`.
+#[inline(always)]
+fn visit_hits<P: Packed>(
+    packet: &P,
+    hits: PacketHits<P::Lanes>,
+    in_leaf: u32,
+    t_max: &mut f32,
+    visit: &mut impl FnMut(ModelHit, &mut f32) -> ControlFlow<()>,
+) -> ControlFlow<()> {
+    let mut mask = hits.mask & in_leaf;
+    while mask != 0 {
+        let lane = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        let hit = hits.hit(lane);
+        // An earlier lane may have brought `t_max` nearer.
+        if hit.t > *t_max {
+            continue;
         }
-        ControlFlow::Continue(())
+        visit(
+            ModelHit {
+                triangle: packet.id(lane),
+                corners: packet.triangle(lane),
+                hit,
+            },
+            t_max,
+        )?;
     }
+    ControlFlow::Continue(())
 }
 
 #[cfg(test)]
@@ -430,7 +424,7 @@ mod tests {
             assert_eq!(first, next, "slots skipped or shared");
             next += count;
         }
-        assert_eq!(next as usize, model.primitive_indices.len());
+        assert_eq!(next as usize, model.mesh.triangles().len());
         // Measured: 1,290 packets, 1.8 % over the fewest (1,267); the leaves
         // in BVH2 order touched 1,695 (34 % over).
         assert!(

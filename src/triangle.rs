@@ -183,26 +183,30 @@ pub fn watertight(
 /// Four triangles side by side for the packet kernels
 /// ([`moller_trumbore_packet`], [`watertight_packet`]): `corner[k][axis]`
 /// holds, lane by lane, coordinate `axis` of corner `k` of four triangles
-/// (structure of arrays, 144 bytes, the same 36 bytes per triangle as
-/// `[Vec3; 3]`). Unused lanes hold zeros.
+/// (structure of arrays, the same 36 bytes per triangle as `[Vec3; 3]`),
+/// and `ids` the mesh triangle in each lane: 160 bytes. Unused lanes hold
+/// zeros.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct TrianglePacket {
     corner: [[Vec4; 3]; 3],
+    ids: [u32; 4],
 }
 
 impl TrianglePacket {
-    /// Packs up to four triangles, the `i`-th into lane `i`.
-    pub(crate) fn new(triangles: impl IntoIterator<Item = [Vec3; 3]>) -> Self {
+    /// Packs up to four `(mesh triangle, corners)`, the `i`-th into lane `i`.
+    pub(crate) fn new(triangles: impl IntoIterator<Item = (u32, [Vec3; 3])>) -> Self {
         let mut corner = [[Vec4::ZERO; 3]; 3];
-        for (lane, tri) in triangles.into_iter().enumerate() {
+        let mut ids = [0; 4];
+        for (lane, (id, tri)) in triangles.into_iter().enumerate() {
             assert!(lane < 4, "a packet holds four triangles");
+            ids[lane] = id;
             for (k, p) in tri.iter().enumerate() {
                 for axis in 0..3 {
                     corner[k][axis][lane] = p[axis];
                 }
             }
         }
-        Self { corner }
+        Self { corner, ids }
     }
 }
 
@@ -216,6 +220,8 @@ pub(crate) trait Packed {
     fn corner(&self, k: usize, axis: usize) -> Self::Lanes;
     /// The corners of the triangle in `lane`, exactly as packed.
     fn triangle(&self, lane: usize) -> [Vec3; 3];
+    /// The mesh triangle in `lane`.
+    fn id(&self, lane: usize) -> u32;
 }
 
 impl Packed for TrianglePacket {
@@ -232,6 +238,10 @@ impl Packed for TrianglePacket {
         };
         [corner(0), corner(1), corner(2)]
     }
+    #[inline(always)]
+    fn id(&self, lane: usize) -> u32 {
+        self.ids[lane]
+    }
 }
 
 #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
@@ -244,6 +254,10 @@ impl Packed for [TrianglePacket; 2] {
     #[inline(always)]
     fn triangle(&self, lane: usize) -> [Vec3; 3] {
         self[lane / 4].triangle(lane % 4)
+    }
+    #[inline(always)]
+    fn id(&self, lane: usize) -> u32 {
+        self[lane / 4].id(lane % 4)
     }
 }
 
@@ -686,7 +700,7 @@ mod tests {
                 })
                 .map(|t| t.map(|p| p + offset))
                 .collect();
-            let packet = TrianglePacket::new(tris.iter().copied());
+            let packet = TrianglePacket::new((0..).zip(tris.iter().copied()));
             let origin = point(&mut rng, 4.0 * scale) + offset;
             let target = match case % 3 {
                 0 => shared[0] + offset,
@@ -716,13 +730,17 @@ mod tests {
                 // The second packet: the same triangles in the opposite lane
                 // order, so that each is tested in both halves of the eight
                 // lanes.
-                let pair = [packet, TrianglePacket::new(tris.iter().rev().copied())];
+                let pair = [
+                    packet,
+                    TrianglePacket::new((10..).zip(tris.iter().rev().copied())),
+                ];
                 let wt8 = watertight_packet(&lanes, &pair, t_min, t_max);
                 let mt8 = moller_trumbore_packet(&ray_lanes, &pair, t_min, t_max);
                 (pair, wt8, mt8)
             };
             for (lane, tri) in tris.iter().enumerate() {
                 assert_eq!(packet.triangle(lane), *tri);
+                assert_eq!(packet.id(lane), lane as u32);
                 let c = tri.map(Vec3A::from);
                 let a = sheared.shear * (c[0] - o);
                 let b = sheared.shear * (c[1] - o);
@@ -739,8 +757,9 @@ mod tests {
                     hits += scalar.is_some() as usize;
                 }
                 #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
-                for lane8 in [lane, 7 - lane] {
+                for (lane8, id) in [(lane, lane), (7 - lane, 13 - lane)] {
                     assert_eq!(pair.triangle(lane8), *tri);
+                    assert_eq!(pair.id(lane8), id as u32);
                     for (scalar, packed) in [
                         (watertight(&sheared, c, t_min, t_max), wt8),
                         (moller_trumbore(o, d, c, t_min, t_max), mt8),
