@@ -44,6 +44,16 @@ pub(crate) trait Lanes:
     fn set_lane(&mut self, i: usize, x: f32);
 }
 
+/// The comparisons of [`Lanes`] as glam's own, for [`Vec4`].
+macro_rules! glam_comparisons {
+    ($($name:ident),*) => {$(
+        #[inline(always)]
+        fn $name(self, other: Self) -> BVec4A {
+            Vec4::$name(self, other)
+        }
+    )*};
+}
+
 impl Lanes for Vec4 {
     type Mask = BVec4A;
     #[inline(always)]
@@ -58,30 +68,7 @@ impl Lanes for Vec4 {
     fn abs(self) -> Self {
         Vec4::abs(self)
     }
-    #[inline(always)]
-    fn cmpeq(self, other: Self) -> BVec4A {
-        Vec4::cmpeq(self, other)
-    }
-    #[inline(always)]
-    fn cmpne(self, other: Self) -> BVec4A {
-        Vec4::cmpne(self, other)
-    }
-    #[inline(always)]
-    fn cmplt(self, other: Self) -> BVec4A {
-        Vec4::cmplt(self, other)
-    }
-    #[inline(always)]
-    fn cmple(self, other: Self) -> BVec4A {
-        Vec4::cmple(self, other)
-    }
-    #[inline(always)]
-    fn cmpgt(self, other: Self) -> BVec4A {
-        Vec4::cmpgt(self, other)
-    }
-    #[inline(always)]
-    fn cmpge(self, other: Self) -> BVec4A {
-        Vec4::cmpge(self, other)
-    }
+    glam_comparisons!(cmpeq, cmpne, cmplt, cmple, cmpgt, cmpge);
     #[inline(always)]
     fn bitmask(mask: BVec4A) -> u32 {
         mask.bitmask()
@@ -172,8 +159,18 @@ mod avx {
         }
     }
 
-    // The predicates of SSE's `cmpeqps`, `cmpneqps`, `cmpltps`, `cmpleps`
-    // (and of glam's comparisons built on them): ordered, except not-equal.
+    /// The comparisons of [`Lanes`], each with its `vcmpps` predicate: those
+    /// of SSE's `cmpeqps`, `cmpneqps`, `cmpltps`, `cmpleps` (and of glam's
+    /// comparisons built on them), ordered except not-equal.
+    macro_rules! avx_comparisons {
+        ($($name:ident => $predicate:ident),*) => {$(
+            #[inline(always)]
+            fn $name(self, other: Self) -> Mask8 {
+                self.cmp::<$predicate>(other)
+            }
+        )*};
+    }
+
     impl Lanes for F32x8 {
         type Mask = Mask8;
         #[inline(always)]
@@ -190,30 +187,14 @@ mod avx {
             // SAFETY: AVX as above.
             Self(unsafe { _mm256_andnot_ps(_mm256_set1_ps(-0.0), self.0) })
         }
-        #[inline(always)]
-        fn cmpeq(self, other: Self) -> Mask8 {
-            self.cmp::<_CMP_EQ_OQ>(other)
-        }
-        #[inline(always)]
-        fn cmpne(self, other: Self) -> Mask8 {
-            self.cmp::<_CMP_NEQ_UQ>(other)
-        }
-        #[inline(always)]
-        fn cmplt(self, other: Self) -> Mask8 {
-            self.cmp::<_CMP_LT_OS>(other)
-        }
-        #[inline(always)]
-        fn cmple(self, other: Self) -> Mask8 {
-            self.cmp::<_CMP_LE_OS>(other)
-        }
-        #[inline(always)]
-        fn cmpgt(self, other: Self) -> Mask8 {
-            self.cmp::<_CMP_GT_OS>(other)
-        }
-        #[inline(always)]
-        fn cmpge(self, other: Self) -> Mask8 {
-            self.cmp::<_CMP_GE_OS>(other)
-        }
+        avx_comparisons!(
+            cmpeq => _CMP_EQ_OQ,
+            cmpne => _CMP_NEQ_UQ,
+            cmplt => _CMP_LT_OS,
+            cmple => _CMP_LE_OS,
+            cmpgt => _CMP_GT_OS,
+            cmpge => _CMP_GE_OS
+        );
         #[inline(always)]
         fn bitmask(mask: Mask8) -> u32 {
             // SAFETY: AVX as above.
