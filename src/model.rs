@@ -26,8 +26,9 @@ pub struct Model {
     /// Triangle corners and mesh triangle ids in leaf order, four slots to
     /// a packet: slot `i` is lane `i % 4` of packet `i / 4`. Packets run
     /// across leaf boundaries (no padding, so no memory beyond 40 B per
-    /// triangle): a leaf's test masks the lanes outside its slot range. The leaves are laid out in
-    /// [`packing_order`], so that a leaf touches `⌈count/4⌉` packets.
+    /// triangle): a leaf's test masks the lanes outside its slot range.
+    /// The leaves are laid out in [`packing_order`], so that a leaf touches
+    /// `⌈count/4⌉` packets.
     packets: Vec<TrianglePacket>,
     aabb: Aabb,
     sphere: BoundingSphere,
@@ -159,7 +160,7 @@ impl Model {
             .collect();
         let bvh2 = bvh::build_triangles(&tris, preset);
         // The BVH2's nodes are dropped after the collapse: only its leaf
-        // order (`primitive_indices`) is kept.
+        // order (`primitive_indices`) is kept, as the packets' ids.
         let mut bvh = Bvh8::collapse(&bvh2, MERGED_LEAF_SLOTS);
         let slots = packed_slots(&mut bvh, &bvh2.primitive_indices);
         let packets: Vec<TrianglePacket> = slots
@@ -216,10 +217,10 @@ impl Model {
     /// instead of following it one after the other. Tangents not yet
     /// generated are not generated here. An index out of range does nothing.
     ///
-    /// Measured (full picks, interleaved runs, 15 each): a 1e5-triangle
-    /// model median 701 → 574 ns, min 544 → 523; 3e5 triangles 896 → 774,
-    /// min 721 → 652; 1e3 triangles unchanged. The index entry alone
-    /// (without the corners) gained too little to tell from the noise.
+    /// Measured (full picks, blocks of picks alternating in one process):
+    /// 2–3 % faster on a 1e5-triangle model, 3–4 % on 1e6, within 1 % on
+    /// 1e3. The index entry alone (without the corners) gained too little
+    /// to tell from the noise.
     ///
     /// [`Scene::cast_ray`]: crate::Scene::cast_ray
     #[inline(always)]
