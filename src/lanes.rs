@@ -1,5 +1,5 @@
 //! The lane types the packet triangle kernels run on: glam's [`Vec4`] (four
-//! triangles, SSE) and, in builds with AVX, [`F32x8`] (eight triangles, two
+//! triangles, SSE) and, in builds with AVX, `F32x8` (eight triangles, two
 //! packets at once). Both give every lane the same IEEE operation, so a
 //! kernel written once over [`Lanes`] gives the same bits at either width.
 
