@@ -1043,9 +1043,17 @@ mod tests {
         BoxRay::new(o, random_direction(rng))
     }
 
-    /// How many times a full traversal (no `t_max` shrinking) hands each of
-    /// `slots` slots to its leaf callback.
-    fn slots_seen<const C: usize>(bvh: &Bvh<C>, ray: &BoxRay, slots: usize) -> Vec<u32> {
+    /// Asserts that a full traversal of `bvh` by `ray` (no `t_max`
+    /// shrinking) hands each of `slots` slots to its leaf callback at most
+    /// once, and exactly once when the scalar slab test (the oracle) enters
+    /// `slot_box(slot)`.
+    fn assert_every_entered_slot_reached_once<const C: usize>(
+        bvh: &Bvh<C>,
+        ray: &BoxRay,
+        slots: usize,
+        slot_box: impl Fn(usize) -> ObvhsAabb,
+        context: &str,
+    ) {
         let mut seen = vec![0u32; slots];
         let _ = bvh.traverse(
             ray,
@@ -1057,7 +1065,13 @@ mod tests {
                 ControlFlow::Continue(())
             },
         );
-        seen
+        for (slot, &n) in seen.iter().enumerate() {
+            let enters = ray.entry(&slot_box(slot), 0.0, f32::INFINITY).is_some();
+            assert!(
+                n <= 1 && (!enters || n == 1),
+                "{context}: slot {slot} seen {n}"
+            );
+        }
     }
 
     /// A direction with some components exactly `±0`.
@@ -1339,14 +1353,13 @@ mod tests {
         let mut rng = crate::rng::SplitMix64::new(5);
         for _ in 0..300 {
             let ray = random_ray(&mut rng);
-            let seen = slots_seen(&wide, &ray, bvh2.primitive_indices.len());
-            for (slot, &leaf) in leaf_of_slot.iter().enumerate() {
-                let enters = ray
-                    .entry(bvh2.nodes[leaf].aabb(), 0.0, f32::INFINITY)
-                    .is_some();
-                assert!(seen[slot] <= 1);
-                assert!(!enters || seen[slot] == 1, "slot {slot} culled");
-            }
+            assert_every_entered_slot_reached_once(
+                &wide,
+                &ray,
+                leaf_of_slot.len(),
+                |slot| *bvh2.nodes[leaf_of_slot[slot]].aabb(),
+                "BVH2 leaf box",
+            );
             // Closest-leaf search: shrinking t_max to each leaf's entry
             // must end on the nearest entered leaf.
             let nearest = leaf_of_slot
@@ -1415,16 +1428,13 @@ mod tests {
             let mut rng = crate::rng::SplitMix64::new(9);
             for _ in 0..200 {
                 let ray = random_ray(&mut rng);
-                let seen = slots_seen(&merged, &ray, bvh2.primitive_indices.len());
-                for (slot, &n) in seen.iter().enumerate() {
-                    let enters = ray
-                        .entry(&tri_box(slot as u32), 0.0, f32::INFINITY)
-                        .is_some();
-                    assert!(
-                        n <= 1 && (!enters || n == 1),
-                        "{preset:?}: slot {slot} seen {n}"
-                    );
-                }
+                assert_every_entered_slot_reached_once(
+                    &merged,
+                    &ray,
+                    bvh2.primitive_indices.len(),
+                    |slot| tri_box(slot as u32),
+                    &format!("{preset:?}"),
+                );
             }
         }
     }
