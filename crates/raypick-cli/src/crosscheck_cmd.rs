@@ -1,0 +1,60 @@
+//! `raypick crosscheck`: the same rays through raypick and Embree, compared
+//! (feature `embree`). Exit 1 on any non-tie disagreement.
+
+use std::io::Write;
+
+use clap::Args;
+
+use crate::args::SceneArg;
+
+/// `raypick crosscheck` arguments.
+#[derive(Args)]
+pub struct CrosscheckArgs {
+    #[command(flatten)]
+    scene: SceneArg,
+    /// Rays per class (random, camera, orthographic, edge-aimed, vertex-aimed).
+    #[arg(long, default_value_t = 2000)]
+    rays: usize,
+    /// Seed of the ray generator.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// One JSON object per (class, kernel).
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs `crosscheck`.
+#[cfg(feature = "embree")]
+pub fn run(args: &CrosscheckArgs, out: &mut impl Write) -> Result<(), String> {
+    let scene = args.scene.load()?;
+    let report = raypick_eval::crosscheck::crosscheck(&scene, args.rays, args.seed);
+    let io = super::io_error;
+    if args.json {
+        for r in &report.rows {
+            let line = serde_json::json!({
+                "class": r.class.name(), "kernel": r.kernel_name(), "rays": r.rays, "agree": r.agree,
+                "ties": r.ties, "disagreements": r.disagreements.len(), "imprecise": r.imprecise.len(),
+                "raypick_leaks": r.raypick_leaks, "embree_leaks": r.embree_leaks,
+                "max_rel_t": r.max_rel_t, "max_du": r.max_du, "max_dv": r.max_dv,
+            });
+            writeln!(out, "{line}").map_err(io)?;
+        }
+    } else {
+        write!(out, "{report}").map_err(io)?;
+    }
+    if report.passed() {
+        Ok(())
+    } else {
+        Err(format!(
+            "{} disagreements and {} imprecise hits (not ties)",
+            report.disagreements(),
+            report.imprecise()
+        ))
+    }
+}
+
+/// Runs `crosscheck`: this build has no Embree.
+#[cfg(not(feature = "embree"))]
+pub fn run(_: &CrosscheckArgs, _: &mut impl Write) -> Result<(), String> {
+    Err("this raypick was built without Embree: rebuild with `--features embree` (needs libembree-dev)".into())
+}

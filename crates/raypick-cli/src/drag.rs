@@ -1,0 +1,86 @@
+//! `raypick drag`: pick at one pixel, turn the picked instance trackball-style
+//! by the drag to another pixel, and print its transform before and after.
+
+use std::io::Write;
+
+use clap::Args;
+use glam::Vec2;
+use raypick::{RayCastSettings, Trackball};
+use serde::Serialize;
+
+use crate::args::{parse_pair, SceneArg};
+use crate::pick::CameraArgs;
+
+/// `raypick drag` arguments.
+#[derive(Args)]
+pub struct DragArgs {
+    #[command(flatten)]
+    scene: SceneArg,
+    /// Where the mouse went down (pixel centres at +0.5, y down).
+    #[arg(long, value_parser = parse_pair, value_name = "X,Y")]
+    pixel: (f32, f32),
+    /// Where the mouse went up.
+    #[arg(long, value_parser = parse_pair, value_name = "X2,Y2")]
+    to: (f32, f32),
+    #[command(flatten)]
+    camera: CameraArgs,
+    /// One JSON line: `{"instance":..,"before":[12],"after":[12]}` (column-major 3×4).
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct DragLine {
+    instance: u32,
+    before: [f32; 12],
+    after: [f32; 12],
+}
+
+/// Runs `drag`.
+pub fn run(args: &DragArgs, out: &mut impl Write) -> Result<(), String> {
+    let mut scene = args.scene.load()?;
+    let camera = args.camera.camera(&scene)?;
+    let (w, h) = args.camera.size;
+    let (from, to) = (Vec2::from(args.pixel), Vec2::from(args.to));
+    let ray = camera.ray_through_pixel(from.x, from.y, w, h);
+    let io = super::io_error;
+    let Some(hit) = scene.cast_ray(&ray, &RayCastSettings::default()) else {
+        return if args.json {
+            writeln!(out, "{{\"hit\":false}}").map_err(io)
+        } else {
+            writeln!(
+                out,
+                "miss: nothing under pixel ({}, {}); nothing changed",
+                from.x, from.y
+            )
+            .map_err(io)
+        };
+    };
+    let before = scene
+        .instance(hit.instance)
+        .map(|i| i.world_from_local)
+        .ok_or("picked instance vanished")?;
+    let after = scene
+        .drag_instance(hit.instance, &Trackball::new(camera, h), from, to)
+        .map_err(|e| e.to_string())?;
+    let line = DragLine {
+        instance: hit.instance.0,
+        before: before.to_cols_array(),
+        after: after.to_cols_array(),
+    };
+    if args.json {
+        writeln!(
+            out,
+            "{}",
+            serde_json::to_string(&line).map_err(|e| e.to_string())?
+        )
+        .map_err(io)
+    } else {
+        writeln!(
+            out,
+            "instance {} (triangle {})\n  before {:?}\n  after  {:?}",
+            line.instance, hit.triangle, line.before, line.after
+        )
+        .map_err(io)
+    }
+}

@@ -1,0 +1,107 @@
+//! The line formats other programs parse (README, "The command"): keep field names stable.
+
+use raypick::{Hit, Scene, Source};
+use serde::Serialize;
+
+/// One line of `cast --json` (and the output of `pick --json`).
+#[derive(Serialize)]
+pub struct HitLine {
+    ray: usize,
+    hit: bool,
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    body: Option<HitBody>,
+}
+
+/// The fields of a hit.
+#[derive(Serialize)]
+struct HitBody {
+    instance: u32,
+    /// `{"node": n, "primitive": p}`, `{"model": k}`, or `null` for
+    /// instances made in code.
+    source: Source,
+    triangle: u32,
+    t: f32,
+    u: f32,
+    v: f32,
+    point: [f32; 3],
+    /// World geometric normal (unit, world winding).
+    normal: [f32; 3],
+    front_face: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    uv: Option<[f32; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    shading_normal: Option<[f32; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tangent: Option<[f32; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    bitangent: Option<[f32; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    handedness: Option<f32>,
+}
+
+impl HitLine {
+    /// The line for ray `ray` with its hit, if any.
+    pub fn new(ray: usize, hit: Option<&Hit>, scene: &Scene) -> Self {
+        Self {
+            ray,
+            hit: hit.is_some(),
+            body: hit.map(|h| HitBody::new(h, scene)),
+        }
+    }
+}
+
+impl HitBody {
+    fn new(h: &Hit, scene: &Scene) -> Self {
+        let source = scene
+            .instance(h.instance)
+            .map_or(Source::Code, |i| i.source);
+        Self {
+            instance: h.instance.0,
+            source,
+            triangle: h.triangle,
+            t: h.t,
+            u: h.u,
+            v: h.v,
+            point: h.point.to_array(),
+            normal: h.geometric_normal.to_array(),
+            front_face: h.front_face,
+            uv: h.uv.map(|uv| uv.to_array()),
+            shading_normal: h.frame.map(|f| f.normal.to_array()),
+            tangent: h.frame.map(|f| f.tangent.to_array()),
+            bitangent: h.frame.map(|f| f.bitangent.to_array()),
+            handedness: h.frame.map(|f| f.handedness),
+        }
+    }
+}
+
+/// Human-readable lines for a hit.
+pub fn describe(h: &Hit, scene: &Scene) -> String {
+    let source = match scene.instance(h.instance).map(|i| i.source) {
+        Some(Source::Code) | None => String::new(),
+        Some(source) => format!(" ({source})"),
+    };
+    let mut s = format!(
+        "hit instance {}{source}, triangle {}\n  t = {}  u = {}  v = {}\n  point  {:?}\n  normal {:?} ({} face)",
+        h.instance.0,
+        h.triangle,
+        h.t,
+        h.u,
+        h.v,
+        h.point.to_array(),
+        h.geometric_normal.to_array(),
+        if h.front_face { "front" } else { "back" },
+    );
+    if let Some(uv) = h.uv {
+        s += &format!("\n  uv     {:?}", uv.to_array());
+    }
+    if let Some(f) = h.frame {
+        s += &format!(
+            "\n  frame  n {:?}\n         t {:?}\n         b {:?}  (handedness {})",
+            f.normal.to_array(),
+            f.tangent.to_array(),
+            f.bitangent.to_array(),
+            f.handedness
+        );
+    }
+    s
+}

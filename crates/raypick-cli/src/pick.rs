@@ -1,0 +1,91 @@
+//! `raypick pick`: the ray through one pixel.
+
+use std::io::Write;
+
+use clap::Args;
+use glam::Vec3;
+use raypick::{Camera, Projection, RayCastSettings, Scene};
+
+use crate::args::{parse_pair, parse_size, parse_vec3, KernelArg, SceneArg};
+use crate::json::{describe, HitLine};
+
+/// Camera flags shared by the commands that look through a camera.
+#[derive(Args)]
+pub struct CameraArgs {
+    /// Image size in pixels.
+    #[arg(long, value_parser = parse_size, default_value = "800,600", value_name = "W,H")]
+    pub size: (u32, u32),
+    /// Eye position (with --target); without both, the camera frames the scene's bounds from +z.
+    #[arg(long, value_parser = parse_vec3, value_name = "x,y,z", requires = "target")]
+    pub eye: Option<Vec3>,
+    /// Point looked at.
+    #[arg(long, value_parser = parse_vec3, value_name = "x,y,z", requires = "eye")]
+    pub target: Option<Vec3>,
+    /// Up direction.
+    #[arg(long, value_parser = parse_vec3, value_name = "x,y,z", default_value = "0,1,0")]
+    pub up: Vec3,
+    /// Vertical field of view in degrees.
+    #[arg(long, default_value_t = 45.0, value_name = "DEG")]
+    pub fov: f32,
+}
+
+impl CameraArgs {
+    /// The camera these flags describe, framing `scene` when no eye is given.
+    pub fn camera(&self, scene: &Scene) -> Result<Camera, String> {
+        let fov_y = self.fov.to_radians();
+        let projection = Projection::Perspective { fov_y };
+        let (eye, target) = match (self.eye, self.target) {
+            (Some(eye), Some(target)) => (eye, target),
+            _ => {
+                let b = scene.world_bounds();
+                if !b.is_valid() {
+                    return Err("the scene is empty".into());
+                }
+                let radius = ((b.max - b.min).length() * 0.5).max(f32::MIN_POSITIVE);
+                // The bounding sphere fits the vertical field of view, 5 % margin.
+                let distance = radius / (fov_y * 0.5).sin() * 1.05;
+                (b.center() + Vec3::Z * distance, b.center())
+            }
+        };
+        Camera::look_at(eye, target, self.up, projection).map_err(|e| e.to_string())
+    }
+}
+
+/// `raypick pick` arguments.
+#[derive(Args)]
+pub struct PickArgs {
+    #[command(flatten)]
+    scene: SceneArg,
+    /// Pixel coordinates (pixel centres at +0.5, y down).
+    #[arg(long, value_parser = parse_pair, value_name = "X,Y")]
+    pixel: (f32, f32),
+    #[command(flatten)]
+    camera: CameraArgs,
+    /// Triangle kernel.
+    #[arg(long, value_enum, default_value = "watertight")]
+    kernel: KernelArg,
+    /// One JSON line, the same object as a line of `cast --json`.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs `pick`.
+pub fn run(args: &PickArgs, out: &mut impl Write) -> Result<(), String> {
+    let scene = args.scene.load()?;
+    let camera = args.camera.camera(&scene)?;
+    let (w, h) = args.camera.size;
+    let ray = camera.ray_through_pixel(args.pixel.0, args.pixel.1, w, h);
+    let settings = RayCastSettings::default().with_kernel(args.kernel.into());
+    let hit = scene.cast_ray(&ray, &settings);
+    let io = super::io_error;
+    if args.json {
+        let line = serde_json::to_string(&HitLine::new(0, hit.as_ref(), &scene))
+            .map_err(|e| e.to_string())?;
+        writeln!(out, "{line}").map_err(io)
+    } else {
+        match &hit {
+            Some(h) => writeln!(out, "{}", describe(h, &scene)).map_err(io),
+            None => writeln!(out, "miss").map_err(io),
+        }
+    }
+}

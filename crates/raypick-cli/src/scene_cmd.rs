@@ -1,0 +1,131 @@
+//! `raypick scene`: what a scene holds.
+
+use std::io::Write;
+
+use clap::Args;
+use raypick::Source;
+use serde::Serialize;
+
+use crate::args::SceneArg;
+
+/// `raypick scene` arguments.
+#[derive(Args)]
+pub struct SceneArgs {
+    #[command(flatten)]
+    scene: SceneArg,
+    /// One JSON object per instance, then one summary object.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct InstanceLine {
+    instance: u32,
+    model: u32,
+    source: Source,
+    /// Column-major 3×4 `world_from_local`.
+    world_from_local: [f32; 12],
+    triangles: usize,
+    mirrored: bool,
+    bounds_min: [f32; 3],
+    bounds_max: [f32; 3],
+}
+
+#[derive(Serialize)]
+struct Summary {
+    notes: Vec<String>,
+    models: usize,
+    instances: usize,
+    unique_triangles: usize,
+    instanced_triangles: usize,
+    bounds_min: [f32; 3],
+    bounds_max: [f32; 3],
+}
+
+/// Runs `scene`.
+pub fn run(args: &SceneArgs, out: &mut impl Write) -> Result<(), String> {
+    let (scene, notes) = args.scene.load_with_notes()?;
+    let io = super::io_error;
+    let lines: Vec<InstanceLine> = scene
+        .instances()
+        .map(|(id, inst)| {
+            let b = scene.instance_bounds(id).unwrap_or(raypick::Aabb::EMPTY);
+            InstanceLine {
+                instance: id.0,
+                model: inst.model.0,
+                source: inst.source,
+                world_from_local: inst.world_from_local.to_cols_array(),
+                triangles: scene
+                    .model(inst.model)
+                    .map_or(0, |m| m.mesh().triangles().len()),
+                mirrored: inst.is_mirrored(),
+                bounds_min: b.min.to_array(),
+                bounds_max: b.max.to_array(),
+            }
+        })
+        .collect();
+    let b = scene.world_bounds();
+    let summary = Summary {
+        notes,
+        models: scene.models().len(),
+        instances: lines.len(),
+        unique_triangles: scene
+            .models()
+            .iter()
+            .map(|m| m.mesh().triangles().len())
+            .sum(),
+        instanced_triangles: scene.instanced_triangles(),
+        bounds_min: b.min.to_array(),
+        bounds_max: b.max.to_array(),
+    };
+    if args.json {
+        for l in &lines {
+            writeln!(
+                out,
+                "{}",
+                serde_json::to_string(l).map_err(|e| e.to_string())?
+            )
+            .map_err(io)?;
+        }
+        writeln!(
+            out,
+            "{}",
+            serde_json::to_string(&summary).map_err(|e| e.to_string())?
+        )
+        .map_err(io)?;
+        return Ok(());
+    }
+    writeln!(
+        out,
+        "{} models, {} instances, {} unique triangles, {} instanced; bounds {:?} .. {:?}",
+        summary.models,
+        summary.instances,
+        summary.unique_triangles,
+        summary.instanced_triangles,
+        summary.bounds_min,
+        summary.bounds_max
+    )
+    .map_err(io)?;
+    for note in &summary.notes {
+        writeln!(out, "note: {note}").map_err(io)?;
+    }
+    for l in &lines {
+        let m = &l.world_from_local;
+        writeln!(
+            out,
+            "instance {:>4}  model {:>3}  {:<24} {:>8} tris{}  translation [{}, {}, {}]  bounds {:?} .. {:?}",
+            l.instance,
+            l.model,
+            l.source.to_string(),
+            l.triangles,
+            if l.mirrored { "  mirrored" } else { "" },
+            m[9],
+            m[10],
+            m[11],
+            l.bounds_min,
+            l.bounds_max
+        )
+        .map_err(io)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,21 @@
+//! What measures and checks raypick, apart from the library an editor links:
+//! the benchmark workloads, the accuracy and tangent-accuracy experiments and
+//! their surfaces, the view-space baseline (the seed's first method), Intel
+//! Embree as a reference (feature `embree`) and the cross-check against it,
+//! the f64 brute-force oracle the tests compare with, and the bench tables
+//! and charts. It uses only raypick's public API.
+#![warn(missing_docs)]
+
+pub mod accuracy;
+#[cfg(feature = "embree")]
+pub mod crosscheck;
+#[cfg(feature = "embree")]
+pub mod embree;
+pub mod meshes;
+pub mod models;
+pub mod oracle;
+pub mod rng;
+pub mod surfaces;
+pub mod tangent_accuracy;
+pub mod view_space;
+pub mod workload;

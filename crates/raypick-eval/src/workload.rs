@@ -1,0 +1,105 @@
+//! Reproducible benchmark workloads: the scene ladder and its camera rays,
+//! shared by `raypick bench` and the criterion benches so both measure the
+//! same thing.
+
+use std::time::{Duration, Instant};
+
+use glam::{Affine3A, Quat, Vec3};
+
+use crate::rng::Rng;
+use raypick::shapes::teapot_mesh;
+use raypick::Model;
+use raypick::Ray;
+use raypick::Scene;
+use raypick::{Camera, Projection};
+
+/// The teapot subdivision whose triangle count (`64 n² − 8 n`) is nearest to
+/// `triangles`.
+pub fn teapot_subdivisions_for(triangles: usize) -> usize {
+    let count = |n: usize| 64 * n * n - 8 * n;
+    (1..=2000)
+        .min_by_key(|&n| count(n).abs_diff(triangles))
+        .unwrap_or(1)
+}
+
+/// A benchmark scene with its camera and how long its BVHs took to build.
+pub struct Workload {
+    /// The scene (top level already built).
+    pub scene: Scene,
+    /// A camera framing it.
+    pub camera: Camera,
+    /// Time to build the one model's BVH.
+    pub model_build: Duration,
+    /// Time to build the top-level BVH over the instances.
+    pub top_build: Duration,
+}
+
+/// `instances` copies of one teapot model of about `triangles` triangles,
+/// on a square grid in the xz-plane (spacing 4, so neighbours do not
+/// overlap), each turned by a seeded pseudo-random rotation, with a camera
+/// framing the grid from above at an angle.
+pub fn grid_scene(instances: usize, triangles: usize, seed: u64) -> Workload {
+    let mut scene = Scene::new();
+    let mesh = teapot_mesh(teapot_subdivisions_for(triangles));
+    let start = Instant::now();
+    let model = Model::new(mesh);
+    let model_build = start.elapsed();
+    let model = scene.add_model(model);
+    let side = (instances as f64).sqrt().ceil().max(1.0) as usize;
+    let mut rng = Rng::new(seed);
+    for i in 0..instances {
+        let (x, z) = ((i % side) as f32, (i / side) as f32);
+        let angle = rng.f32() * std::f32::consts::TAU;
+        let axis = Vec3::new(rng.f32() - 0.5, 1.0, rng.f32() - 0.5).normalize();
+        let world_from_local = Affine3A::from_rotation_translation(
+            Quat::from_axis_angle(axis, angle),
+            Vec3::new(x * 4.0, 0.0, z * 4.0),
+        );
+        scene
+            .add_instance(model, world_from_local)
+            .expect("rotations are invertible");
+    }
+    let extent = side as f32 * 4.0;
+    let center = Vec3::new(extent * 0.5 - 2.0, 0.0, extent * 0.5 - 2.0);
+    let eye = center + Vec3::new(0.0, extent * 0.8 + 3.0, extent * 0.9 + 6.0);
+    let camera = Camera::look_at(eye, center, Vec3::Y, Projection::Perspective { fov_y: 0.8 })
+        .expect("the framing camera is valid");
+    let start = Instant::now();
+    scene.commit();
+    Workload {
+        scene,
+        camera,
+        model_build,
+        top_build: start.elapsed(),
+    }
+}
+
+/// `n` rays from the camera's eye, each aimed at a seeded pseudo-random
+/// point of a random triangle of a random live instance: the picks an editor
+/// makes on objects (every ray is meant to hit; occluders may win first).
+pub fn camera_rays(scene: &Scene, camera: &Camera, n: usize, seed: u64) -> Vec<Ray> {
+    let mut rng = Rng::new(seed ^ 0x5eed);
+    let instances: Vec<_> = scene.instances().collect();
+    let eye = camera.eye();
+    (0..n)
+        .filter_map(|_| {
+            let (_, inst) = instances.get(index(&mut rng, instances.len()))?;
+            let mesh = scene.model(inst.model)?.mesh();
+            let [a, b, c] = mesh.triangle_positions(index(&mut rng, mesh.triangles().len()));
+            let (mut u, mut v) = (rng.f32(), rng.f32());
+            if u + v > 1.0 {
+                (u, v) = (1.0 - u, 1.0 - v);
+            }
+            let target = inst
+                .world_from_local
+                .transform_point3(a + (b - a) * u + (c - a) * v);
+            Some(Ray::new(eye, (target - eye).normalize()))
+        })
+        .collect()
+}
+
+/// `0..len` from a uniform float (so the streams match the workloads
+/// measured in the README).
+fn index(rng: &mut Rng, len: usize) -> usize {
+    ((rng.f32() * len as f32) as usize).min(len.saturating_sub(1))
+}

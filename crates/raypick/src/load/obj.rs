@@ -1,0 +1,261 @@
+//! Wavefront OBJ through `tobj` with `GPU_LOAD_OPTIONS` semantics: faces
+//! triangulated, one index per vertex (position, UV and normal unified),
+//! points and lines dropped.
+//!
+//! - Triangle order is the file's face order; a polygon `v0 v1 … vn` becomes
+//!   the fan `(v0, v_{i+1}, v_{i+2})`, so `Hit::triangle` counts the file's
+//!   triangles within the model.
+//! - One model per tobj model (each `o`/`g`, and each `usemtl` change inside
+//!   one when the `.mtl` names the material), instanced once with the
+//!   identity and [`Source::Model`]`{ model: k }`, `k` in tobj's order.
+//! - Vertices no face references are dropped (tobj's unified indexing
+//!   keeps only referenced ones), so mesh vertex indices are per model, not
+//!   the file's `v` numbers.
+//! - A missing or unreadable `.mtl` is a note: picking needs no materials.
+
+use std::cell::RefCell;
+use std::io::BufRead;
+use std::path::Path;
+
+use glam::{Affine3A, Vec2, Vec3};
+
+use super::{mesh_error, Budget, LoadError, LoadOptions, Parsed, Placement};
+use crate::mesh::Mesh;
+use crate::scene::Source;
+
+const TOBJ_OPTIONS: tobj::LoadOptions = tobj::GPU_LOAD_OPTIONS;
+
+/// Parses OBJ text. `base` is the folder `.mtl` files are read from; `None`
+/// for an in-memory load (then `mtllib` is a note).
+pub(super) fn parse(
+    bytes: &[u8],
+    base: Option<&Path>,
+    path: &Path,
+    options: &LoadOptions,
+) -> Result<Parsed, LoadError> {
+    let obj_error = |line, source: tobj::LoadError| LoadError::Obj {
+        path: path.to_owned(),
+        line,
+        source: Box::new(source),
+    };
+    check_face_indices(bytes).map_err(|(line, e)| obj_error(Some(line), e))?;
+    let notes = RefCell::new(Vec::new());
+    let load_mtl = |mtl: &Path| load_mtl(base, mtl, &notes);
+    let (models, _materials) = tobj::load_obj_buf(&mut &bytes[..], &TOBJ_OPTIONS, load_mtl)
+        .map_err(|e| obj_error(None, e))?;
+    let mut parsed = Parsed {
+        notes: notes.into_inner(),
+        ..Parsed::default()
+    };
+    let mut budget = Budget::new(path, options);
+    for (k, model) in models.iter().enumerate() {
+        let label = format!("model {k} '{}'", model.name);
+        let m = &model.mesh;
+        if m.indices.is_empty() {
+            parsed.notes.push(format!("{label}: no triangles, skipped"));
+            continue;
+        }
+        let vertex_count = m.positions.len() / 3;
+        budget.vertices(vertex_count)?;
+        budget.triangles(m.indices.len() / 3)?;
+        let positions = m.positions.chunks_exact(3).map(Vec3::from_slice).collect();
+        let mesh = Mesh::from_indices(positions, &m.indices).map_err(mesh_error(path, &label))?;
+        // tobj pushes a UV (normal) only for face vertices that name one: a
+        // model where some do and some do not gets a shorter list. Those
+        // attributes cannot be matched to vertices, so they are dropped.
+        let mesh = if m.texcoords.is_empty() {
+            mesh
+        } else if m.texcoords.len() / 2 != vertex_count {
+            parsed.notes.push(format!(
+                "{label}: only some vertices have texture coordinates, UVs dropped"
+            ));
+            mesh
+        } else {
+            let uvs = m.texcoords.chunks_exact(2).map(Vec2::from_slice).collect();
+            mesh.with_uvs(uvs).map_err(mesh_error(path, &label))?
+        };
+        let mesh = if m.normals.is_empty() {
+            mesh
+        } else if m.normals.len() / 3 != vertex_count {
+            parsed.notes.push(format!(
+                "{label}: only some vertices have normals, normals dropped"
+            ));
+            mesh
+        } else {
+            let normals = m.normals.chunks_exact(3).map(Vec3::from_slice).collect();
+            mesh.with_normals(normals)
+                .map_err(mesh_error(path, &label))?
+        };
+        budget.instances(1)?;
+        parsed.placements.push(Placement {
+            mesh: parsed.meshes.len(),
+            world_from_local: Affine3A::IDENTITY,
+            source: Source::Model { model: k },
+            entry: None,
+        });
+        parsed.meshes.push(mesh);
+    }
+    Ok(parsed)
+}
+
+/// Reads a `.mtl` named by `mtllib` only to let tobj split models at
+/// material changes as it always does; problems become notes.
+fn load_mtl(base: Option<&Path>, mtl: &Path, notes: &RefCell<Vec<String>>) -> tobj::MTLLoadResult {
+    let note = |what: String| {
+        notes
+            .borrow_mut()
+            .push(format!("{}: {what}", mtl.display()))
+    };
+    let Some(base) = base else {
+        note("material library not loaded (in-memory load)".into());
+        return Err(tobj::LoadError::OpenFileFailed);
+    };
+    let text = match std::fs::read(base.join(mtl)) {
+        Ok(text) => text,
+        Err(e) => {
+            note(format!("material library missing ({e}); materials ignored"));
+            return Err(tobj::LoadError::OpenFileFailed);
+        }
+    };
+    // tobj 4.0.5 panics (`try_into().unwrap()`) on a colour line with fewer
+    // than three numbers; refuse such a file before it sees it.
+    let short_colour = text.lines().map_while(Result::ok).position(|line| {
+        let mut words = line.split_whitespace();
+        matches!(words.next(), Some("Ka" | "Kd" | "Ks" | "Ke")) && words.count() < 3
+    });
+    if let Some(line) = short_colour {
+        note(format!(
+            "line {}: colour with fewer than 3 components; materials ignored",
+            line + 1
+        ));
+        return Err(tobj::LoadError::MaterialParseError);
+    }
+    tobj::load_mtl_buf(&mut &text[..]).inspect_err(|e| note(format!("{e}; materials ignored")))
+}
+
+/// Checks every face (`f`) and line (`l`) index before tobj sees it, with
+/// tobj's own rules for relative indices (counted from the `v`/`vt`/`vn`
+/// lines read so far).
+///
+/// tobj 4.0.5 turns index `0` and relative indices reaching before the first
+/// element into wrapped `usize` values: `usize::MAX` it then takes for "no
+/// UV / normal" and silently drops, anything below overflows `vt * 2 + 1`
+/// (a panic in debug builds; regression cases in the tests below). Positive
+/// indices are bounded here only by `u32::MAX` (tobj itself reports those
+/// past the end, which may be defined later in the file).
+fn check_face_indices(bytes: &[u8]) -> Result<(), (usize, tobj::LoadError)> {
+    use tobj::LoadError::{FaceNormalOutOfBounds, FaceTexCoordOutOfBounds, FaceVertexOutOfBounds};
+    const ERRORS: [tobj::LoadError; 3] = [
+        FaceVertexOutOfBounds,
+        FaceTexCoordOutOfBounds,
+        FaceNormalOutOfBounds,
+    ];
+    let mut counts = [0i64; 3];
+    for (n, line) in bytes.lines().enumerate() {
+        // tobj stops at the first line that is not UTF-8 with its own error.
+        let Ok(line) = line else { return Ok(()) };
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => counts[0] += 1,
+            Some("vt") => counts[1] += 1,
+            Some("vn") => counts[2] += 1,
+            Some("f" | "l") => {
+                for word in words {
+                    for (kind, part) in word.split('/').enumerate().take(3) {
+                        // Unparsable parts are tobj's FaceParseError.
+                        let Ok(x) = part.parse::<i64>() else { continue };
+                        let ok = if x < 0 {
+                            counts[kind] + x >= 0
+                        } else {
+                            x != 0 && x <= u32::MAX as i64
+                        };
+                        if !ok {
+                            return Err((n + 1, ERRORS[kind]));
+                        }
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn load(text: &str) -> Result<Parsed, LoadError> {
+        parse(
+            text.as_bytes(),
+            None,
+            Path::new("test.obj"),
+            &LoadOptions::default(),
+        )
+    }
+
+    #[test]
+    fn polygons_fan_from_their_first_vertex_in_file_order() {
+        let p =
+            load("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv -1 1 0\nf 1 2 3\nf 1 2 3 4 5\n").unwrap();
+        let mesh = &p.meshes[0];
+        let tri = |i: usize| mesh.triangle_positions(i);
+        let v = |x: f32, y: f32| Vec3::new(x, y, 0.0);
+        assert_eq!(mesh.triangles().len(), 4);
+        assert_eq!(tri(0), [v(0., 0.), v(1., 0.), v(1., 1.)]);
+        assert_eq!(tri(1), [v(0., 0.), v(1., 0.), v(1., 1.)]);
+        assert_eq!(tri(2), [v(0., 0.), v(1., 1.), v(0., 1.)]);
+        assert_eq!(tri(3), [v(0., 0.), v(0., 1.), v(-1., 1.)]);
+    }
+
+    #[test]
+    fn relative_indices_count_back_from_the_last_vertex() {
+        let p = load("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\nv 5 5 5\nf -4 -3 -1\n").unwrap();
+        let mesh = &p.meshes[0];
+        assert_eq!(mesh.triangle_positions(1)[2], Vec3::splat(5.0));
+    }
+
+    #[test]
+    fn index_zero_and_reaching_before_the_first_vertex_are_errors_not_panics() {
+        for text in [
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/-2 2/1 3/1\n",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//0 2//1 3//1\n",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -4\n",
+            // These two panicked inside tobj without the check.
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/-3 2/1 3/1\n",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//-5 2//1 3//1\n",
+        ] {
+            let err = load(text).err().expect(text);
+            assert!(
+                matches!(
+                    err,
+                    LoadError::Obj {
+                        line: Some(4 | 5),
+                        ..
+                    }
+                ),
+                "{text}: {err}"
+            );
+        }
+    }
+
+    #[test]
+    fn mixed_uv_presence_drops_uvs_with_a_note() {
+        let p = load("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3\n").unwrap();
+        assert!(p.meshes[0].uvs().is_none());
+        assert!(
+            p.notes.iter().any(|n| n.contains("UVs dropped")),
+            "{:?}",
+            p.notes
+        );
+    }
+
+    #[test]
+    fn nan_position_is_a_mesh_error() {
+        let err = load("v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n")
+            .err()
+            .unwrap();
+        assert!(matches!(err, LoadError::Mesh { ref mesh, .. } if mesh.starts_with("model 0")));
+    }
+}

@@ -1,0 +1,451 @@
+//! A model: one mesh, its BVH and its bounding sphere, shared by every
+//! instance that uses it. All of it is in model (local) space.
+
+use std::ops::ControlFlow;
+use std::sync::{Arc, OnceLock};
+
+use glam::{Vec3, Vec3A, Vec4};
+use obvhs::triangle::Triangle;
+
+use crate::bounds::{Aabb, BoundingSphere};
+use crate::bvh::{self, BoxRay, Bvh8, BvhPreset};
+use crate::kernel::{
+    self, Packed, PacketHits, RayLanes, ShearedLanes, TriangleHit, TrianglePacket,
+};
+use crate::mesh::Mesh;
+use crate::tangent::TangentMethod;
+
+/// A mesh ready for queries: the mesh behind an `Arc` (never copied per
+/// instance), an 8-wide BVH over its triangles (built by obvhs as a BVH2,
+/// then collapsed), the triangle corners laid out in BVH leaf order, four
+/// to a packet, for the packet kernels (four lanes, or with AVX eight: a
+/// leaf's packets two at a time), and a padded bounding sphere.
+pub struct Model {
+    mesh: Arc<Mesh>,
+    bvh: Bvh8,
+    /// Triangle corners and mesh triangle ids in leaf order, four slots to
+    /// a packet: slot `i` is lane `i % 4` of packet `i / 4`. Packets run
+    /// across leaf boundaries (no padding, so no memory beyond 40 B per
+    /// triangle): a leaf's test masks the lanes outside its slot range.
+    /// The leaves are laid out in [`packing_order`], so that a leaf touches
+    /// `⌈count/4⌉` packets.
+    packets: Vec<TrianglePacket>,
+    aabb: Aabb,
+    sphere: BoundingSphere,
+    /// How tangents are generated when the mesh has UVs but none supplied.
+    tangent_method: TangentMethod,
+    /// Generated on first need (the first hit that asks for a frame).
+    generated_tangents: OnceLock<Option<Vec<Vec4>>>,
+}
+
+/// A triangle hit inside one model: the cheap kernel record, the mesh's own
+/// triangle index (the BVH's reordering already resolved) and the triangle's
+/// model-space corners, so that the winner's full record needs no second,
+/// cache-missing look-up of the mesh's positions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct ModelHit {
+    pub triangle: u32,
+    pub corners: [Vec3; 3],
+    pub hit: TriangleHit,
+}
+
+/// A ray in model space, prepared for the chosen packet kernel.
+pub(crate) enum LocalRay {
+    MollerTrumbore(RayLanes),
+    Watertight(ShearedLanes),
+}
+
+impl LocalRay {
+    #[inline(always)]
+    fn hits<P: Packed>(&self, packet: &P, t_min: f32, t_max: f32) -> PacketHits<P::Lanes> {
+        match self {
+            Self::MollerTrumbore(ray) => kernel::moller_trumbore_packet(ray, packet, t_min, t_max),
+            Self::Watertight(ray) => kernel::watertight_packet(ray, packet, t_min, t_max),
+        }
+    }
+}
+
+/// Prefetches the cache line of `data[index]`, if there is `data`.
+#[inline(always)]
+fn prefetch_element<T>(data: Option<&[T]>, index: usize) {
+    if let Some(data) = data {
+        // Prefetching never faults, so an index out of range costs nothing.
+        bvh::prefetch(data.as_ptr().wrapping_add(index), 1);
+    }
+}
+
+/// The most slots a small subtree may cover to become one leaf in the
+/// collapse ([`Bvh::collapse`]): three packets. Measured (bare picks,
+/// interleaved runs): 3–5 % faster on a 1e5-triangle model, 4–8 % on 1e6,
+/// unchanged on 1e3. Simulated L2 misses per bare pick at 1e5: 2.34
+/// without, 1.54 with 8, 1.20 with 12 and with 16 (which tests more
+/// triangles).
+///
+/// [`Bvh::collapse`]: crate::bvh::Bvh::collapse
+const MERGED_LEAF_SLOTS: u32 = 12;
+
+/// How far ahead of its turn [`packing_order`] may place a leaf.
+const PACKING_WINDOW: usize = 8;
+
+/// The leaf ranges `(first, count)` in the order their slots are laid out,
+/// one after another, in the packets. A leaf starting at lane `l` of a
+/// packet takes `⌈(l + count)/4⌉` packet tests, at least `⌈count/4⌉`; laid
+/// out in the BVH2's order, leaves (5 triangles on average) took 2 packet
+/// tests each. So each leaf is chosen among the next [`PACKING_WINDOW`]
+/// (near the BVH2's order, which keeps neighbouring leaves near in memory)
+/// to need no packet beyond `⌈count/4⌉`, then to end its packet, then
+/// earliest.
+fn packing_order(mut leaves: Vec<(u32, u32)>) -> Vec<(u32, u32)> {
+    leaves.sort_unstable();
+    let mut pending: std::collections::VecDeque<(u32, u32)> = leaves.into();
+    let mut order = Vec::with_capacity(pending.len());
+    let mut lane = 0;
+    while !pending.is_empty() {
+        let cost = |count: u32| {
+            let extra = (lane + count).div_ceil(4) - count.div_ceil(4);
+            (extra, (lane + count) % 4 != 0)
+        };
+        let (best, _) = pending
+            .iter()
+            .take(PACKING_WINDOW)
+            .enumerate()
+            .min_by_key(|&(i, &(_, count))| (cost(count), i))
+            .expect("pending is not empty");
+        let leaf = pending.remove(best).expect("in range");
+        lane = (lane + leaf.1) % 4;
+        order.push(leaf);
+    }
+    order
+}
+
+/// The slots of `slots` (mesh triangles) laid out leaf by leaf in
+/// [`packing_order`], and `bvh`'s leaves pointed at their new ranges.
+fn packed_slots(bvh: &mut Bvh8, slots: &[u32]) -> Vec<u32> {
+    let mut new_first = vec![0; slots.len()];
+    let mut packed = Vec::with_capacity(slots.len());
+    for (first, count) in packing_order(bvh.leaf_ranges().collect()) {
+        new_first[first as usize] = packed.len() as u32;
+        packed.extend_from_slice(&slots[first as usize..(first + count) as usize]);
+    }
+    bvh.remap_leaves(|first, count| (new_first[first as usize], count));
+    packed
+}
+
+impl std::fmt::Debug for Model {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Model")
+            .field("triangles", &self.mesh.triangles().len())
+            .field("bvh8_nodes", &self.bvh.len())
+            .field("sphere", &self.sphere)
+            .finish()
+    }
+}
+
+impl Model {
+    /// Builds the BVH of `mesh` with the default preset.
+    pub fn new(mesh: impl Into<Arc<Mesh>>) -> Self {
+        Self::with_preset(mesh, BvhPreset::default())
+    }
+
+    /// Builds the BVH of `mesh` with `preset`.
+    pub fn with_preset(mesh: impl Into<Arc<Mesh>>, preset: BvhPreset) -> Self {
+        let mesh = mesh.into();
+        let tris: Vec<Triangle> = (0..mesh.triangles().len())
+            .map(|i| {
+                let [v0, v1, v2] = mesh.triangle_positions(i).map(Vec3A::from);
+                Triangle { v0, v1, v2 }
+            })
+            .collect();
+        let bvh2 = bvh::build_triangles(&tris, preset);
+        // The BVH2's nodes are dropped after the collapse: only its leaf
+        // order (`primitive_indices`) is kept, as the packets' ids.
+        let mut bvh = Bvh8::collapse(&bvh2, MERGED_LEAF_SLOTS);
+        let slots = packed_slots(&mut bvh, &bvh2.primitive_indices);
+        let packets: Vec<TrianglePacket> = slots
+            .chunks(4)
+            .map(|slots| {
+                TrianglePacket::new(
+                    slots
+                        .iter()
+                        .map(|&i| (i, mesh.triangle_positions(i as usize))),
+                )
+            })
+            .collect();
+        let leaf_bytes = std::mem::size_of_val(packets.as_slice());
+        let bvh = bvh.prefetch_when(leaf_bytes);
+        let aabb = Aabb::from_points(mesh.positions().iter().copied());
+        let sphere = BoundingSphere::from_points(mesh.positions());
+        Self {
+            bvh,
+            packets,
+            aabb,
+            sphere,
+            mesh,
+            tangent_method: TangentMethod::default(),
+            generated_tangents: OnceLock::new(),
+        }
+    }
+
+    /// Chooses how tangents are generated for a mesh with UVs and no
+    /// supplied tangents (default [`TangentMethod::MikkTSpace`], the glTF
+    /// recommendation; [`TangentMethod::Lengyel`] is 10–70× cheaper).
+    pub fn with_tangent_method(self, method: TangentMethod) -> Self {
+        Self {
+            tangent_method: method,
+            generated_tangents: OnceLock::new(),
+            ..self
+        }
+    }
+
+    /// The tangents hit frames use: the mesh's own, or generated from its UVs
+    /// on first call and cached; `None` for a mesh with neither. Call it once
+    /// after loading to keep generation off the first pick.
+    pub fn tangents(&self) -> Option<&[Vec4]> {
+        self.mesh.tangents().or_else(|| {
+            self.generated_tangents
+                .get_or_init(|| self.mesh.generate_tangents(self.tangent_method))
+                .as_deref()
+        })
+    }
+
+    /// Starts loading what the full record of a hit on mesh `triangle`
+    /// reads ([`Scene::cast_ray`]'s world point, UV and frame): the
+    /// triangle's index entry now, and each corner's normal, UV and tangent
+    /// as prefetches, so that these loads overlap the rest of the traversal
+    /// instead of following it one after the other. Tangents not yet
+    /// generated are not generated here. An index out of range does nothing.
+    ///
+    /// Measured (full picks, blocks of picks alternating in one process):
+    /// 2–3 % faster on a 1e5-triangle model, 3–4 % on 1e6, within 1 % on
+    /// 1e3. The index entry alone (without the corners) gained too little
+    /// to tell from the noise.
+    ///
+    /// [`Scene::cast_ray`]: crate::Scene::cast_ray
+    #[inline(always)]
+    pub(crate) fn prefetch_record(&self, triangle: u32) {
+        let Some(corners) = self.mesh.triangles().get(triangle as usize) else {
+            return;
+        };
+        let tangents = self
+            .mesh
+            .tangents()
+            .or_else(|| self.generated_tangents.get()?.as_deref());
+        for &vertex in corners {
+            let vertex = vertex as usize;
+            prefetch_element(self.mesh.normals(), vertex);
+            prefetch_element(self.mesh.uvs(), vertex);
+            prefetch_element(tangents, vertex);
+        }
+    }
+
+    /// The mesh.
+    pub fn mesh(&self) -> &Arc<Mesh> {
+        &self.mesh
+    }
+
+    /// Model-space bounding box of the vertices.
+    pub fn aabb(&self) -> Aabb {
+        self.aabb
+    }
+
+    /// Model-space bounding sphere (contains every vertex in f32).
+    pub fn bounding_sphere(&self) -> BoundingSphere {
+        self.sphere
+    }
+
+    /// Bytes held by the BVH and the leaf-ordered triangle data (the mesh
+    /// itself not counted).
+    pub fn bvh_bytes(&self) -> usize {
+        use std::mem::size_of_val;
+        self.bvh.bytes() + size_of_val(self.packets.as_slice())
+    }
+
+    /// Visits every triangle the local ray meets in `[t_min, t_max]`, leaves
+    /// nearest first; `visit` may shrink `t_max` or break.
+    #[inline(always)]
+    pub(crate) fn for_each_hit(
+        &self,
+        ray: &LocalRay,
+        box_ray: &BoxRay,
+        t_min: f32,
+        t_max: &mut f32,
+        mut visit: impl FnMut(ModelHit, &mut f32) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let packets = &self.packets;
+        // A leaf's first packet and the next lines: a whole packet, and the
+        // start of the next for leaves of more than four (0, 2 or 3 lines
+        // were no faster).
+        let prefetch_leaf = |first: u32| {
+            bvh::prefetch(packets.as_ptr().wrapping_add(first as usize / 4), 4);
+        };
+        self.bvh.traverse(
+            box_ray,
+            t_min,
+            t_max,
+            prefetch_leaf,
+            |first, count, t_max| {
+                let (first, end) = (first as usize, (first + count) as usize);
+                // The lanes of a packet test of `width` lanes from slot
+                // `base` that lie inside the leaf's slots.
+                let in_leaf = |base: usize, width: usize| {
+                    let lo = first.saturating_sub(base);
+                    let hi = (end - base).min(width);
+                    (1u32 << hi) - (1u32 << lo)
+                };
+                let first_packet = first / 4;
+                let last = end.div_ceil(4);
+                // With AVX, the leaf's packets two at a time (eight lanes),
+                // then the one left over.
+                #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+                let first_packet = {
+                    let mut packet = first_packet;
+                    while packet + 2 <= last {
+                        let pair: &[TrianglePacket; 2] =
+                            packets[packet..packet + 2].try_into().expect("two packets");
+                        let base = 4 * packet;
+                        let hits = ray.hits(pair, t_min, *t_max);
+                        visit_hits(pair, hits, in_leaf(base, 8), t_max, &mut visit)?;
+                        packet += 2;
+                    }
+                    packet
+                };
+                for (i, one) in packets[first_packet..last].iter().enumerate() {
+                    let base = 4 * (first_packet + i);
+                    let hits = ray.hits(one, t_min, *t_max);
+                    visit_hits(one, hits, in_leaf(base, 4), t_max, &mut visit)?;
+                }
+                ControlFlow::Continue(())
+            },
+        )
+    }
+}
+
+/// Visits the kernel's `hits` on `packet` in the lanes of `in_leaf`, lane
+/// by lane, skipping those that an earlier visit has put beyond `t_max`.
+#[inline(always)]
+fn visit_hits<P: Packed>(
+    packet: &P,
+    hits: PacketHits<P::Lanes>,
+    in_leaf: u32,
+    t_max: &mut f32,
+    visit: &mut impl FnMut(ModelHit, &mut f32) -> ControlFlow<()>,
+) -> ControlFlow<()> {
+    let mut mask = hits.mask & in_leaf;
+    while mask != 0 {
+        let lane = mask.trailing_zeros() as usize;
+        mask &= mask - 1;
+        let hit = hits.hit(lane);
+        // An earlier lane may have brought `t_max` nearer.
+        if hit.t > *t_max {
+            continue;
+        }
+        visit(
+            ModelHit {
+                triangle: packet.id(lane),
+                corners: packet.triangle(lane),
+                hit,
+            },
+            t_max,
+        )?;
+    }
+    ControlFlow::Continue(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes::teapot_mesh;
+    use raypick_eval::rng::Rng;
+
+    /// Packet tests a leaf layout costs: a leaf of `count` slots from slot
+    /// `first` touches packets `first / 4 ..= (first + count − 1) / 4`.
+    fn packets_touched(ranges: impl Iterator<Item = (u32, u32)>) -> u32 {
+        ranges
+            .map(|(first, count)| (first + count - 1) / 4 - first / 4 + 1)
+            .sum()
+    }
+
+    /// Contiguous leaves of the given sizes, from slot 0.
+    fn leaves_of(sizes: &[u32]) -> Vec<(u32, u32)> {
+        let mut first = 0;
+        sizes
+            .iter()
+            .map(|&c| {
+                first += c;
+                (first - c, c)
+            })
+            .collect()
+    }
+
+    /// Lays `order` out one after another, as `packed_slots` does.
+    fn laid_out(order: &[(u32, u32)]) -> Vec<(u32, u32)> {
+        let sizes: Vec<u32> = order.iter().map(|l| l.1).collect();
+        leaves_of(&sizes)
+    }
+
+    #[test]
+    fn packing_order_is_a_permutation_that_never_costs_more_packets() {
+        let mut rng = Rng::new(7);
+        for case in 0..500 {
+            let sizes: Vec<u32> = (0..1 + rng.below(60))
+                .map(|_| 1 + rng.below(8) as u32)
+                .collect();
+            let leaves = leaves_of(&sizes);
+            let order = packing_order(leaves.clone());
+            let mut sorted = order.clone();
+            sorted.sort_unstable();
+            assert_eq!(sorted, leaves, "case {case}: not a permutation");
+            let before = packets_touched(leaves.iter().copied());
+            let after = packets_touched(laid_out(&order).into_iter());
+            assert!(after <= before, "case {case}: {after} > {before}");
+        }
+    }
+
+    #[test]
+    fn packing_order_reaches_the_fewest_packets_when_sizes_complete_each_other() {
+        // In order: 5 from lane 0 (2 packets), 5 from lane 1 (2), 3 from
+        // lane 2 (2), 3 from lane 1 (1) = 7. Packed: 5, 3, 5, 3 = 2+1+2+1.
+        let leaves = leaves_of(&[5, 5, 3, 3]);
+        assert_eq!(packets_touched(leaves.iter().copied()), 7);
+        let order = packing_order(leaves);
+        assert_eq!(packets_touched(laid_out(&order).into_iter()), 6);
+    }
+
+    #[test]
+    fn a_model_s_leaves_cover_its_slots_once_and_touch_few_packets() {
+        let model = Model::new(teapot_mesh(8));
+        let mut ranges: Vec<(u32, u32)> = model.bvh.leaf_ranges().collect();
+        let fewest: u32 = ranges.iter().map(|l| l.1.div_ceil(4)).sum();
+        let touched = packets_touched(ranges.iter().copied());
+        ranges.sort_unstable();
+        let mut next = 0;
+        for (first, count) in ranges {
+            assert_eq!(first, next, "slots skipped or shared");
+            next += count;
+        }
+        assert_eq!(next as usize, model.mesh.triangles().len());
+        // Measured: 1,290 packets, 1.8 % over the fewest (1,267); the leaves
+        // in BVH2 order touched 1,695 (34 % over).
+        assert!(
+            (touched as f64) < 1.05 * fewest as f64,
+            "{touched} packets touched, fewest {fewest}"
+        );
+        eprintln!("teapot(8): {touched} packets touched, fewest {fewest}");
+    }
+
+    #[test]
+    fn prefetching_a_record_takes_any_triangle_index_and_any_attributes() {
+        // Guards `prefetch_record`'s look-ups: an index past the mesh (a
+        // removed or edited model's stale hit) returns, and a mesh without
+        // normals, UVs or tangents prefetches only what it has.
+        let bare =
+            Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).expect("one triangle");
+        let full = teapot_mesh(4);
+        for model in [Model::new(bare), Model::new(full)] {
+            model.tangents();
+            for triangle in [0, 1, model.mesh.triangles().len() as u32, u32::MAX] {
+                model.prefetch_record(triangle);
+            }
+        }
+    }
+}

@@ -1,0 +1,13 @@
+//! Rays, query settings, and the queries of a [`Scene`](crate::Scene): the
+//! closest hit ([`closest`]), any hit ([`any`]) and all hits ([`all`]), all
+//! three on one traversal core ([`traverse`]).
+
+mod all;
+mod any;
+mod closest;
+mod ray;
+mod settings;
+mod traverse;
+
+pub use ray::Ray;
+pub use settings::{Backfaces, InstanceFilter, Kernel, RayCastSettings};

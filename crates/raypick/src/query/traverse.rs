@@ -1,0 +1,113 @@
+//! The traversal core every query shares: the top-level BVH nearest first,
+//! per instance the world bounding-sphere reject, the ray into model space,
+//! the model BVH and the kernel.
+
+use std::ops::ControlFlow;
+
+use glam::Vec3A;
+
+use super::{Backfaces, Kernel, Ray, RayCastSettings};
+use crate::bvh::BoxRay;
+use crate::kernel::{RayLanes, ShearedLanes};
+use crate::model::{LocalRay, ModelHit};
+use crate::scene::{Instance, InstanceId, Scene};
+
+impl Scene {
+    /// The instance a query's hit came from (live: queries skip removed
+    /// slots).
+    pub(super) fn hit_instance(&self, index: u32) -> &Instance {
+        self.instances[index as usize]
+            .as_ref()
+            .expect("hit on a live instance")
+    }
+
+    /// The traversal core every query shares: top-level BVH nearest first,
+    /// per instance the world bounding-sphere reject, the ray into model
+    /// space, the model BVH and the kernel. `visit` sees each accepted hit
+    /// (instance index, model hit) and may shrink `t_max` or break.
+    pub(super) fn for_each_hit(
+        &self,
+        ray: &Ray,
+        settings: &RayCastSettings,
+        mut visit: impl FnMut(u32, ModelHit, &mut f32) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let (t_min, mut t_max) = (settings.t_min, settings.t_max);
+        if !ray.is_valid() || t_min.is_nan() || t_max.is_nan() || t_min > t_max {
+            return ControlFlow::Continue(());
+        }
+        let top = self.top_level();
+        let origin = Vec3A::from(ray.origin);
+        let direction = Vec3A::from(ray.direction);
+        let world_box_ray = BoxRay::new(origin, direction);
+        top.wide.traverse(
+            &world_box_ray,
+            t_min,
+            &mut t_max,
+            |_| {},
+            |first, count, t_max| {
+                for &index in top.members(first, count) {
+                    let Some(inst) = &self.instances[index as usize] else {
+                        continue;
+                    };
+                    if !settings.accepts(InstanceId(index), inst.mask) {
+                        continue;
+                    }
+                    if !inst
+                        .world_sphere
+                        .intersects_ray(origin, direction, t_min, *t_max)
+                    {
+                        continue;
+                    }
+                    self.instance_hits(
+                        inst,
+                        origin,
+                        direction,
+                        settings,
+                        t_min,
+                        t_max,
+                        |mh, t_max| visit(index, mh, t_max),
+                    )?;
+                }
+                ControlFlow::Continue(())
+            },
+        )
+    }
+
+    /// One instance: the ray into model space as `L⁻¹·(o − T)` (subtract
+    /// first, so large translations cancel before anything is rounded) and
+    /// `L⁻¹·d` (never re-normalised, so `t` is shared), then the model BVH.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn instance_hits(
+        &self,
+        inst: &Instance,
+        origin: Vec3A,
+        direction: Vec3A,
+        settings: &RayCastSettings,
+        t_min: f32,
+        t_max: &mut f32,
+        mut visit: impl FnMut(ModelHit, &mut f32) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let inverse = inst.local_from_world.matrix3;
+        let local_origin = inverse * (origin - inst.world_from_local.translation);
+        let local_direction = inverse * direction;
+        let local = match settings.kernel {
+            Kernel::MollerTrumbore => {
+                LocalRay::MollerTrumbore(RayLanes::new(local_origin, local_direction))
+            }
+            Kernel::Watertight => {
+                LocalRay::Watertight(ShearedLanes::new(local_origin, local_direction))
+            }
+        };
+        let box_ray = BoxRay::new(local_origin, local_direction);
+        let cull = settings.backfaces == Backfaces::Cull;
+        let mirrored = inst.is_mirrored();
+        let model = &self.models[inst.model.0 as usize];
+        model.for_each_hit(&local, &box_ray, t_min, t_max, |mh, t_max| {
+            if cull && mh.hit.front_face == mirrored {
+                return ControlFlow::Continue(());
+            }
+            visit(mh, t_max)
+        })
+    }
+}

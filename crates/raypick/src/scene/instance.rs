@@ -1,0 +1,70 @@
+//! One placement of a model: its transform, the inverse and normal matrix
+//! cached with it, its mask and where it came from.
+
+use glam::{Affine3A, Mat3A};
+
+use super::{ModelId, SceneError, Source};
+use crate::bounds::BoundingSphere;
+use crate::model::Model;
+
+/// One placement of a model. Tens of bytes: never a copy of geometry.
+#[derive(Clone, Debug)]
+pub struct Instance {
+    /// The model placed.
+    pub model: ModelId,
+    /// Model-to-world, `T_w · R_w · S_w` in general form (shear and mirroring
+    /// allowed).
+    pub world_from_local: Affine3A,
+    /// The cached inverse of `world_from_local`.
+    pub local_from_world: Affine3A,
+    /// The cached normal matrix `(L⁻¹)ᵀ` of the linear part `L`: takes a
+    /// model-space normal to a (not unit) world normal of the same surface.
+    /// Multiply by the sign of `det L` for the world winding's side
+    /// ([`Instance::is_mirrored`]).
+    pub normal_matrix: Mat3A,
+    /// Only rays whose settings' mask shares a bit with this are tested.
+    pub mask: u32,
+    /// Where the instance came from.
+    pub source: Source,
+    /// World-space bounding sphere (the model's, transformed and padded).
+    pub(crate) world_sphere: BoundingSphere,
+    /// `det L < 0`, cached with the transform.
+    mirrored: bool,
+}
+
+impl Instance {
+    /// `true` when the transform mirrors (negative determinant): winding and
+    /// tangent handedness flip in world space.
+    pub fn is_mirrored(&self) -> bool {
+        self.mirrored
+    }
+
+    /// An instance of `model` (whose id is `id`) with everything cached
+    /// from its transform; a non-finite or singular transform is refused.
+    pub(super) fn new(
+        id: ModelId,
+        world_from_local: Affine3A,
+        mask: u32,
+        source: Source,
+        model: &Model,
+    ) -> Result<Self, SceneError> {
+        if !world_from_local.is_finite() {
+            return Err(SceneError::NonFiniteTransform);
+        }
+        let det = world_from_local.matrix3.determinant();
+        let local_from_world = world_from_local.inverse();
+        if det == 0.0 || !local_from_world.is_finite() {
+            return Err(SceneError::SingularTransform(det));
+        }
+        Ok(Self {
+            model: id,
+            world_from_local,
+            local_from_world,
+            normal_matrix: local_from_world.matrix3.transpose(),
+            mask,
+            source,
+            world_sphere: model.bounding_sphere().transformed(&world_from_local),
+            mirrored: det < 0.0,
+        })
+    }
+}
