@@ -6,7 +6,7 @@ mod accuracy_cmd;
 mod args;
 mod bench;
 mod cast;
-mod chart;
+
 mod crosscheck_cmd;
 mod drag;
 mod json;

@@ -852,7 +852,10 @@ pub fn write_charts(
 ) -> Result<(), AccuracyError> {
     let wrap = |path: &std::path::Path| {
         let path = path.to_path_buf();
-        move |source| AccuracyError::Chart { path, source }
+        move |message: String| AccuracyError::Chart {
+            path,
+            source: message.into(),
+        }
     };
     chart::draw(table, accuracy_svg, chart::Axis::Speed).map_err(wrap(accuracy_svg))?;
     chart::draw(table, precision_svg, chart::Axis::Distance).map_err(wrap(precision_svg))
@@ -861,9 +864,8 @@ pub fn write_charts(
 mod chart {
     use plotters::prelude::*;
 
-    use super::{AccuracyTable, Method, ERROR_FLOOR};
-
-    type DrawResult = Result<(), Box<dyn std::error::Error + Send + Sync>>;
+    use super::{AccuracyRow, AccuracyTable, Method, ERROR_FLOOR};
+    use crate::chart::{log_log, Labels, Series};
 
     /// The x axis of a chart.
     #[derive(Clone, Copy, PartialEq)]
@@ -874,41 +876,40 @@ mod chart {
         Distance,
     }
 
-    fn log_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
-        let (lo, hi) = values
-            .filter(|v| v.is_finite() && *v > 0.0)
-            .fold((f64::INFINITY, 0.0_f64), |(lo, hi), v| {
-                (lo.min(v), hi.max(v))
-            });
-        if lo > hi {
-            return 0.1..10.0;
-        }
-        // Half a decade of margin on each side.
-        lo / 3.0..hi * 3.0
-    }
-
-    pub(super) fn draw(table: &AccuracyTable, path: &std::path::Path, axis: Axis) -> DrawResult {
-        let x_of = |r: &super::AccuracyRow| match axis {
+    pub(super) fn draw(
+        table: &AccuracyTable,
+        path: &std::path::Path,
+        axis: Axis,
+    ) -> Result<(), String> {
+        let x_of = |r: &AccuracyRow| match axis {
             Axis::Speed => r.median_ns,
             Axis::Distance => r.distance.max(1.0),
         };
         // Each point's label: its D/s on the speed chart; on the distance
         // chart the misses, when there are any (a miss has no error to draw).
-        let label = |r: &super::AccuracyRow| match axis {
+        let label = |r: &AccuracyRow| match axis {
             Axis::Speed => format!("{:.0e}", r.distance),
             Axis::Distance if r.misses > 0 => format!("{} of {} missed", r.misses, r.rays),
             Axis::Distance => String::new(),
         };
-        let points = |m: Method| -> Vec<(f64, f64, String)> {
-            table
-                .rows
-                .iter()
-                .filter(|r| r.method == m && r.p99_error.is_finite())
-                .map(|r| (x_of(r), r.p99_error.max(ERROR_FLOOR), label(r)))
-                .collect()
-        };
-        let x_range = log_range(table.rows.iter().map(x_of));
-        let y_range = log_range(table.rows.iter().map(|r| r.p99_error.max(ERROR_FLOOR)));
+        let series: Vec<Series> = Method::all()
+            .into_iter()
+            .map(|m| {
+                let rows: Vec<&AccuracyRow> = table
+                    .rows
+                    .iter()
+                    .filter(|r| r.method == m && r.p99_error.is_finite())
+                    .collect();
+                Series {
+                    name: m.name().into(),
+                    points: rows
+                        .iter()
+                        .map(|r| (x_of(r), r.p99_error.max(ERROR_FLOOR)))
+                        .collect(),
+                    labels: rows.iter().map(|r| label(r)).collect(),
+                }
+            })
+            .collect();
         let (caption, x_desc) = match axis {
             Axis::Speed => (
                 "Speed against accuracy (p99 hit-point error)",
@@ -919,48 +920,16 @@ mod chart {
                 "distance from the origin D/s",
             ),
         };
+        let labels = Labels {
+            caption,
+            x_desc,
+            y_desc: "p99 hit-point error (object radii)",
+            legend: SeriesLabelPosition::UpperLeft,
+        };
+        let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
         let root = SVGBackend::new(path, (960, 640)).into_drawing_area();
-        root.fill(&WHITE)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(caption, ("sans-serif", 24))
-            .margin(16)
-            .x_label_area_size(48)
-            .y_label_area_size(80)
-            .build_cartesian_2d(x_range.log_scale(), y_range.log_scale())?;
-        chart
-            .configure_mesh()
-            .x_desc(x_desc)
-            .y_desc("p99 hit-point error (object radii)")
-            .x_label_formatter(&|x| format!("{x:.0e}"))
-            .y_label_formatter(&|y| format!("{y:.0e}"))
-            .draw()?;
-        for (i, method) in Method::all().into_iter().enumerate() {
-            let color = Palette99::pick(i).to_rgba();
-            let pts = points(method);
-            chart
-                .draw_series(LineSeries::new(
-                    pts.iter().map(|&(x, y, _)| (x, y)),
-                    color.stroke_width(2),
-                ))?
-                .label(method.name())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(2))
-                });
-            chart.draw_series(
-                pts.iter()
-                    .map(|&(x, y, _)| Circle::new((x, y), 4, color.filled())),
-            )?;
-            chart.draw_series(pts.iter().filter(|p| !p.2.is_empty()).map(|(x, y, text)| {
-                Text::new(text.clone(), (*x, *y), ("sans-serif", 12).into_font())
-            }))?;
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
-        root.present()?;
-        Ok(())
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        log_log(&root, &labels, &series).map_err(|e| err(&e))?;
+        root.present().map_err(|e| err(&e))
     }
 }

@@ -7,6 +7,8 @@
 #![warn(missing_docs)]
 
 pub mod accuracy;
+pub mod bench;
+pub mod chart;
 #[cfg(feature = "embree")]
 pub mod crosscheck;
 #[cfg(feature = "embree")]
@@ -17,5 +19,6 @@ pub mod oracle;
 pub mod rng;
 pub mod surfaces;
 pub mod tangent_accuracy;
+pub mod tangent_experiment;
 pub mod view_space;
 pub mod workload;

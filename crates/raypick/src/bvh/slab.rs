@@ -61,13 +61,6 @@ impl BoxRay {
     }
 }
 
-/// A wide BVH collapsed from obvhs's BVH2 after the build: inner nodes of
-/// up to `4·C` children whose boxes are tested `C` `Vec4` slabs at a time
-/// (FACTS: one 4-wide test does the work of three BVH2 node visits; wider
-/// nodes shorten the chain of dependent node loads further). Leaves are
-/// ranges `(first, count)`: of the BVH2's leaf slots after the collapse (the
-/// caller keeps `primitive_indices`), or of whatever the caller maps them to
-
 /// A [`BoxRay`] splatted for four boxes at once.
 pub(super) struct BoxRays {
     /// Per axis, the origin's component in every lane.

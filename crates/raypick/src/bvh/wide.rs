@@ -5,9 +5,16 @@
 use glam::Vec3A;
 use glam::Vec4;
 
-use super::PREFETCH_BYTES;
 use obvhs::{aabb::Aabb as ObvhsAabb, bvh2::Bvh2};
 
+use super::PREFETCH_BYTES;
+
+/// A wide BVH collapsed from obvhs's BVH2 after the build: inner nodes of
+/// up to `4·C` children whose boxes are tested `C` `Vec4` slabs at a time
+/// (one 4-wide test does the work of about three BVH2 node visits; wider
+/// nodes shorten the chain of dependent node loads further). Leaves are
+/// ranges `(first, count)`: of the BVH2's leaf slots after the collapse (the
+/// caller keeps `primitive_indices`), or of whatever the caller maps them to
 /// with [`Bvh::remap_leaves`].
 #[derive(Clone, Debug)]
 pub(crate) struct Bvh<const C: usize> {
@@ -21,11 +28,9 @@ pub(crate) struct Bvh<const C: usize> {
     pub(super) prefetch: bool,
 }
 
-/// Eight children to a node: what models and the top level use. Against
-/// four (`Bvh<1>`, tested against the same oracles so that the comparison
-/// can be re-run by changing this alias), bare picks were 5–8 % faster on
-/// models of 1e3 and 1e6 triangles, on 100 instances of 1e4 and on 1e5
-/// instances, and within noise on one 1e5-triangle model (README).
+/// Eight children to a node: what models and the top level use (faster
+/// than four, ARCHITECTURE.md; `Bvh<1>` is tested against the same oracles
+/// so that the comparison can be re-run by changing this alias).
 pub(crate) type Bvh8 = Bvh<2>;
 
 impl<const C: usize> Default for Bvh<C> {

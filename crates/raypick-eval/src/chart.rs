@@ -1,5 +1,6 @@
-//! The log–log line chart the CLI draws (`bench`, `accuracy --tangents`):
-//! one line with dots per series, a legend, plotters' SVG backend.
+//! The one chart kind the evaluation draws (`raypick bench`, `raypick
+//! accuracy`, `raypick accuracy --tangents`): log–log lines with a dot (and
+//! optionally a label) per point, and a legend, on any plotters backend.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -10,6 +11,20 @@ pub struct Series {
     pub name: String,
     /// `(x, y)`, both positive; drawn in the order given.
     pub points: Vec<(f64, f64)>,
+    /// A label per point (empty, or as many as `points`; an empty label
+    /// draws nothing).
+    pub labels: Vec<String>,
+}
+
+impl Series {
+    /// A series without point labels.
+    pub fn new(name: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Self {
+            name: name.into(),
+            points,
+            labels: Vec::new(),
+        }
+    }
 }
 
 /// What the chart says about itself.
@@ -49,7 +64,8 @@ fn tick(v: &f64) -> String {
 }
 
 /// Draws `series` on log–log axes spanning every point (y with a 0.7–1.4×
-/// margin, x widened to whole decades) into `area`. Colours follow the series' order (`Palette99`).
+/// margin, x widened to whole decades) into `area`. Colours follow the
+/// series' order (`Palette99`).
 pub fn log_log<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     labels: &Labels,
@@ -101,6 +117,15 @@ pub fn log_log<DB: DrawingBackend>(
             });
         chart
             .draw_series(s.points.iter().map(|p| Circle::new(*p, 4, color.filled())))
+            .map_err(|e| err(&e))?;
+        chart
+            .draw_series(
+                s.points
+                    .iter()
+                    .zip(&s.labels)
+                    .filter(|(_, text)| !text.is_empty())
+                    .map(|(p, text)| Text::new(text.clone(), *p, ("sans-serif", 12).into_font())),
+            )
             .map_err(|e| err(&e))?;
     }
     chart

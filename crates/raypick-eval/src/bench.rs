@@ -1,0 +1,449 @@
+//! The bench behind `raypick bench`: every method on the same rays, side by side in one
+//! process, over the scene ladder. Times are medians and p99 of single
+//! picks after a warm-up, for the fast methods the medians over rounds
+//! ([`repeated_latencies`]), net of the harness's own cost per timed pick
+//! (an empty pick measured in the same rounds); ratios are against raypick
+//! in the same run.
+
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Instant;
+
+use raypick::{Kernel, Ray, RayCastSettings};
+use serde::Serialize;
+
+use crate::chart::{log_log, Labels, Series};
+use crate::view_space::{pick_view_space, ViewSpaceFlavour};
+use crate::workload::{camera_rays, grid_scene, Workload};
+
+/// One measured (rung, method).
+#[derive(Serialize, Clone, Debug)]
+pub struct Row {
+    /// Instances in the rung's scene.
+    pub instances: usize,
+    /// Triangles of its one model.
+    pub triangles: usize,
+    /// The method measured (`raypick-watertight`, `embree`, ...).
+    pub method: &'static str,
+    /// Median latency of one pick, ns.
+    pub median_ns: f64,
+    /// 99th percentile latency, ns.
+    pub p99_ns: f64,
+    /// BVH build time (model and top level), ms.
+    pub build_ms: f64,
+    /// BVH and triangle bytes per model triangle (0 for none).
+    pub bytes_per_triangle: f64,
+    /// Picks timed.
+    pub picks: usize,
+    /// What the harness itself costs per timed pick (the clock read and the
+    /// call), measured as an empty pick in the same rounds and already
+    /// subtracted from `median_ns` and `p99_ns`.
+    pub harness_ns: f64,
+}
+
+/// The ladder plus (100, 1e3), so that 1e2 and 1e5 instances of the
+/// same model can be compared.
+const FULL: [(usize, usize); 7] = [
+    (1, 1_000),
+    (1, 100_000),
+    (1, 1_000_000),
+    (100, 1_000),
+    (100, 10_000),
+    (10_000, 10_000),
+    (100_000, 1_000),
+];
+const QUICK: [(usize, usize); 4] = [(1, 1_000), (1, 100_000), (100, 10_000), (10_000, 1_000)];
+
+/// A method under test: a name and a pick. Each pick passes its whole
+/// answer through `black_box` before testing it for a hit: the build inlines
+/// across crates (fat LTO), and a pick reduced to `is_some()` would let the
+/// compiler drop the record it never reads.
+struct Method<'a> {
+    name: &'static str,
+    pick: Box<dyn Fn(&Ray) -> bool + 'a>,
+    build_ms: f64,
+    bytes_per_triangle: f64,
+    /// Cost grows with the scene (view space): measure fewer picks.
+    brute_force: bool,
+}
+
+/// Median and p99 of single-pick latencies over `rays` (after a warm-up),
+/// stopping early once `budget_s` is spent (the brute-force methods, whose
+/// picks take milliseconds).
+fn latency(
+    pick: &dyn Fn(&Ray) -> bool,
+    rays: &[Ray],
+    warmup: usize,
+    budget_s: f64,
+) -> (f64, f64, usize) {
+    for r in rays.iter().cycle().take(warmup) {
+        black_box(pick(r));
+    }
+    let start = Instant::now();
+    let mut ns = Vec::with_capacity(rays.len());
+    for r in rays {
+        let t = Instant::now();
+        black_box(pick(r));
+        ns.push(t.elapsed().as_nanos() as f64);
+        if start.elapsed().as_secs_f64() > budget_s && ns.len() >= 3 {
+            break;
+        }
+    }
+    ns.sort_by(f64::total_cmp);
+    let at = |q: f64| ns[((ns.len() - 1) as f64 * q).round() as usize];
+    (at(0.5), at(0.99), ns.len())
+}
+
+/// How many times [`repeated_latencies`] measures every fast method (a
+/// round of one method takes a few milliseconds).
+const ROUNDS: usize = 15;
+
+/// Median and p99 of single-pick latencies of every method in `picks`, all
+/// over the same `rays`: `ROUNDS` rounds, each running every method over
+/// all the rays (after its warm-up) in an order that rotates from round to
+/// round; per method the median of its rounds' medians and of their p99s.
+/// A round takes milliseconds, so a burst of load from other jobs on this
+/// shared machine spoils a round of one method or two, and the median over
+/// rounds drops it instead of reporting it as that method's speed.
+fn repeated_latencies(
+    picks: &[&dyn Fn(&Ray) -> bool],
+    rays: &[Ray],
+    warmup: usize,
+) -> Vec<(f64, f64, usize)> {
+    let mut rounds = vec![Vec::with_capacity(ROUNDS); picks.len()];
+    for round in 0..ROUNDS {
+        for i in 0..picks.len() {
+            let m = (i + round) % picks.len();
+            rounds[m].push(latency(picks[m], rays, warmup, f64::INFINITY));
+        }
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    rounds
+        .into_iter()
+        .map(|r| {
+            let picks = r.iter().map(|x| x.2).sum();
+            (
+                median(r.iter().map(|x| x.0).collect()),
+                median(r.iter().map(|x| x.1).collect()),
+                picks,
+            )
+        })
+        .collect()
+}
+
+fn methods(w: &Workload) -> Vec<Method<'_>> {
+    let model = &w.scene.models()[0];
+    let tris = model.mesh().triangles().len() as f64;
+    let build_ms = (w.model_build + w.top_build).as_secs_f64() * 1e3;
+    let bytes = model.bvh_bytes() as f64 / tris;
+    let engine = |name, kernel| Method {
+        name,
+        pick: Box::new(move |r: &Ray| {
+            black_box(
+                w.scene
+                    .cast_ray(r, &RayCastSettings::default().with_kernel(kernel)),
+            )
+            .is_some()
+        }),
+        build_ms,
+        bytes_per_triangle: bytes,
+        brute_force: false,
+    };
+    // The same closest hit without the surface record: like with Embree's
+    // bare answer.
+    let bare = Method {
+        name: "raypick-bare",
+        pick: Box::new(move |r: &Ray| {
+            black_box(w.scene.cast_ray_bare(r, &RayCastSettings::default())).is_some()
+        }),
+        build_ms,
+        bytes_per_triangle: bytes,
+        brute_force: false,
+    };
+    let view = |name, flavour| Method {
+        name,
+        pick: Box::new(move |r: &Ray| {
+            black_box(pick_view_space(&w.scene, &w.camera, r, flavour)).is_some()
+        }),
+        build_ms: 0.0,
+        bytes_per_triangle: 0.0,
+        brute_force: true,
+    };
+    #[allow(unused_mut)]
+    let mut methods = vec![
+        engine("raypick-mt", Kernel::MollerTrumbore),
+        engine("raypick-watertight", Kernel::Watertight),
+        bare,
+        view("view-naive", ViewSpaceFlavour::Naive),
+        view("view-relative", ViewSpaceFlavour::CameraRelative),
+    ];
+    #[cfg(feature = "embree")]
+    if let Ok(embree) =
+        crate::embree::EmbreeScene::try_new(&w.scene, crate::embree::EmbreeQuality::Medium)
+    {
+        let b = embree.build_time();
+        let build_ms = (b.models + b.top).as_secs_f64() * 1e3;
+        let bytes_per_triangle = embree.bytes().map_or(f64::NAN, |b| b as f64 / tris);
+        let embree = std::rc::Rc::new(embree);
+        let bare = embree.clone();
+        methods.push(Method {
+            name: "embree",
+            pick: Box::new(move |r: &Ray| {
+                black_box(bare.cast_ray(r, 0.0, f32::INFINITY)).is_some()
+            }),
+            build_ms,
+            bytes_per_triangle,
+            brute_force: false,
+        });
+        // Embree's answer completed into the same `Hit` as ours (point,
+        // normals, UV, frame): like with like.
+        methods.push(Method {
+            name: "embree-hit",
+            pick: Box::new(move |r: &Ray| {
+                black_box(embree.cast_ray_hit(&w.scene, r, 0.0, f32::INFINITY)).is_some()
+            }),
+            build_ms,
+            bytes_per_triangle,
+            brute_force: false,
+        });
+    }
+    methods
+}
+
+/// Which ladder [`run`] measures.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct BenchConfig {
+    /// A reduced ladder and fewer picks: seconds instead of minutes.
+    pub quick: bool,
+}
+
+/// Rays per second of one rung's batch.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Throughput {
+    /// Instances in the rung's scene.
+    pub instances: usize,
+    /// Triangles of its one model.
+    pub triangles: usize,
+    /// Rays per second on one thread.
+    pub one_thread: f64,
+    /// Rays per second on all threads.
+    pub all_threads: f64,
+    /// How many threads that was.
+    pub threads: usize,
+}
+
+/// What [`run`] measured: every (rung, method) and each rung's throughput.
+#[derive(Clone, Debug, Default)]
+pub struct BenchReport {
+    /// One row per (rung, method), in measurement order.
+    pub rows: Vec<Row>,
+    /// One per rung.
+    pub throughput: Vec<Throughput>,
+}
+
+/// Measures every method on the ladder, calling `on_row` as each row is
+/// measured (for JSON lines and progress).
+pub fn run(config: &BenchConfig, mut on_row: impl FnMut(&Row)) -> BenchReport {
+    let ladder: &[(usize, usize)] = if config.quick { &QUICK } else { &FULL };
+    let (picks, warmup) = if config.quick {
+        (500, 100)
+    } else {
+        (3000, 500)
+    };
+    let mut report = BenchReport::default();
+    for &(instances, triangles) in ladder {
+        let w = grid_scene(instances, triangles, 1);
+        let rays = camera_rays(&w.scene, &w.camera, picks, 2);
+        let tris = w.scene.models()[0].mesh().triangles().len();
+        let methods = methods(&w);
+        // First an empty pick: what the timing itself costs (a clock read
+        // and the call through `dyn Fn`, about 20 ns here), measured in the
+        // same rounds as the methods and subtracted from each.
+        let empty = |_: &Ray| false;
+        let fast: Vec<&dyn Fn(&Ray) -> bool> = std::iter::once(&empty as &dyn Fn(&Ray) -> bool)
+            .chain(methods.iter().filter(|m| !m.brute_force).map(|m| &*m.pick))
+            .collect();
+        let mut fast_latencies = repeated_latencies(&fast, &rays, warmup).into_iter();
+        let (harness_ns, _, _) = fast_latencies.next().expect("the empty pick");
+        for m in &methods {
+            let (median_ns, p99_ns, n) = if m.brute_force {
+                latency(&*m.pick, &rays, 1, 2.0)
+            } else {
+                fast_latencies.next().expect("one per fast method")
+            };
+            let row = Row {
+                instances,
+                triangles: tris,
+                method: m.name,
+                median_ns: (median_ns - harness_ns).max(0.0),
+                p99_ns: (p99_ns - harness_ns).max(0.0),
+                build_ms: m.build_ms,
+                bytes_per_triangle: m.bytes_per_triangle,
+                picks: n,
+                harness_ns,
+            };
+            on_row(&row);
+            report.rows.push(row);
+        }
+        let (one_thread, all_threads, threads) = batch_throughput(&w, &rays);
+        report.throughput.push(Throughput {
+            instances,
+            triangles: tris,
+            one_thread,
+            all_threads,
+            threads,
+        });
+    }
+    report
+}
+
+impl BenchReport {
+    /// The Markdown tables: every row, the ratios per rung, the throughput.
+    pub fn table(&self) -> String {
+        render_table(&self.rows, &self.throughput)
+    }
+
+    /// Latency against instanced triangles, log–log, one line per method,
+    /// as SVG.
+    pub fn write_chart(&self, path: &Path) -> Result<(), String> {
+        draw_chart(&self.rows, path)
+    }
+}
+
+/// Rays per second casting every ray, one thread and all threads.
+fn batch_throughput(w: &Workload, rays: &[Ray]) -> (f64, f64, usize) {
+    let settings = RayCastSettings::default();
+    let cast = |rays: &[Ray]| {
+        for r in rays {
+            black_box(w.scene.cast_ray(r, &settings));
+        }
+    };
+    // Enough repetitions for about 0.2 s on one thread, so thread start-up
+    // does not dominate the all-threads figure.
+    let start = Instant::now();
+    cast(rays);
+    let once = start.elapsed().as_secs_f64().max(1e-9);
+    let reps = ((0.2 / once).ceil() as usize).clamp(1, 1000);
+    let batch: Vec<Ray> = rays
+        .iter()
+        .copied()
+        .cycle()
+        .take(rays.len() * reps)
+        .collect();
+    let start = Instant::now();
+    cast(&batch);
+    let one = batch.len() as f64 / start.elapsed().as_secs_f64();
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let start = Instant::now();
+    std::thread::scope(|s| {
+        for chunk in batch.chunks(batch.len().div_ceil(threads)) {
+            s.spawn(move || cast(chunk));
+        }
+    });
+    let all = batch.len() as f64 / start.elapsed().as_secs_f64();
+    (one, all, threads)
+}
+
+fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
+    let mut s = String::from(
+        "| instances | triangles/model | method | median ns | p99 ns | × raypick-watertight | build ms | BVH+tri bytes/tri |\n|---:|---:|---|---:|---:|---:|---:|---:|\n",
+    );
+    for r in rows {
+        let base = rows
+            .iter()
+            .find(|b| {
+                b.instances == r.instances
+                    && b.triangles == r.triangles
+                    && b.method == "raypick-watertight"
+            })
+            .map_or(f64::NAN, |b| b.median_ns);
+        s += &format!(
+            "| {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.1} | {} |\n",
+            r.instances,
+            r.triangles,
+            r.method,
+            r.median_ns,
+            r.p99_ns,
+            r.median_ns / base,
+            r.build_ms,
+            if r.bytes_per_triangle > 0.0 {
+                format!("{:.1}", r.bytes_per_triangle)
+            } else {
+                "-".into()
+            }
+        );
+    }
+    let harness = rows.iter().map(|r| r.harness_ns);
+    let (lo, hi) = (
+        harness.clone().fold(f64::INFINITY, f64::min),
+        harness.fold(0.0, f64::max),
+    );
+    s += &format!(
+        "\nLatencies are net of the harness's own cost per timed pick (a clock read and a call; an empty pick in the same rounds): {lo:.0}–{hi:.0} ns over the rungs.\n"
+    );
+    s += "\n| instances | triangles/model | instanced triangles | speedup over view-relative | speedup over view-naive | raypick-bare / embree | raypick-watertight / embree-hit |\n|---:|---:|---:|---:|---:|---:|---:|\n";
+    let mut rungs: Vec<(usize, usize)> = rows.iter().map(|r| (r.instances, r.triangles)).collect();
+    rungs.dedup();
+    for (i, t) in rungs {
+        let median = |m: &str| {
+            rows.iter()
+                .find(|r| r.instances == i && r.triangles == t && r.method == m)
+                .map(|r| r.median_ns)
+        };
+        let ratio = |a: Option<f64>, b: Option<f64>| match (a, b) {
+            (Some(a), Some(b)) => format!("{:.2}", a / b),
+            _ => "-".into(),
+        };
+        let base = median("raypick-watertight");
+        s += &format!(
+            "| {i} | {t} | {} | {} | {} | {} | {} |\n",
+            i * t,
+            ratio(median("view-relative"), base),
+            ratio(median("view-naive"), base),
+            ratio(median("raypick-bare"), median("embree")),
+            ratio(base, median("embree-hit"))
+        );
+    }
+    s += "\n| instances | triangles/model | rays/s, 1 thread | rays/s, all threads | threads |\n|---:|---:|---:|---:|---:|\n";
+    for t in throughput {
+        s += &format!(
+            "| {} | {} | {:.0} | {:.0} | {} |\n",
+            t.instances, t.triangles, t.one_thread, t.all_threads, t.threads
+        );
+    }
+    s
+}
+
+/// Latency against instanced triangles, log–log, one line per method.
+fn draw_chart(rows: &[Row], path: &Path) -> Result<(), String> {
+    use plotters::prelude::*;
+    let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let root = SVGBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let mut names: Vec<&str> = rows.iter().map(|r| r.method).collect();
+    names.sort();
+    names.dedup();
+    let series: Vec<Series> = names
+        .iter()
+        .map(|name| {
+            let mut points: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r.method == *name)
+                .map(|r| ((r.instances * r.triangles) as f64, r.median_ns))
+                .collect();
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            Series::new(*name, points)
+        })
+        .collect();
+    let labels = Labels {
+        caption: "pick latency (median) vs instanced triangles",
+        x_desc: "instances × triangles per model",
+        y_desc: "ns per pick",
+        legend: plotters::chart::SeriesLabelPosition::UpperLeft,
+    };
+    log_log(&root, &labels, &series).map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))
+}
