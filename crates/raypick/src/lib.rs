@@ -60,7 +60,7 @@ pub mod tangent;
 pub mod trackball;
 
 pub use bounds::{Aabb, BoundingSphere};
-pub use bvh::BvhPreset;
+pub use bvh::{BvhPreset, BvhStats};
 pub use camera::{Camera, CameraError, Projection};
 pub use default_scene::default_scene;
 pub use hit::{Hit, RayHit, TangentFrame};

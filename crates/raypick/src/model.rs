@@ -8,7 +8,7 @@ use glam::{Vec3, Vec3A, Vec4};
 use obvhs::triangle::Triangle;
 
 use crate::bounds::{Aabb, BoundingSphere};
-use crate::bvh::{self, BoxRay, Bvh8, BvhPreset};
+use crate::bvh::{self, BoxRay, Bvh8, BvhPreset, BvhStats};
 use crate::kernel::{
     self, Packed, PacketHits, RayLanes, ShearedLanes, TriangleHit, TrianglePacket,
 };
@@ -236,6 +236,11 @@ impl Model {
             prefetch_element(self.mesh.uvs(), vertex);
             prefetch_element(tangents, vertex);
         }
+    }
+
+    /// The shape of the model's BVH (depth, nodes, leaves).
+    pub fn bvh_stats(&self) -> BvhStats {
+        self.bvh.stats()
     }
 
     /// The mesh.

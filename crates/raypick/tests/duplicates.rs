@@ -142,11 +142,12 @@ fn ten_thousand_distinct_transforms_with_duplicates_pick_like_the_deduplicated_s
     assert!(hits > 100, "{hits}");
 }
 
-/// Regression (fixed in src/bvh.rs `tie_broken`): boxes whose PLOC merge
-/// costs tie, a regular row of equal objects and near-duplicates (distinct
-/// boxes, nearly the same place), built the top level in quadratic time
-/// (10^5 in a row: 38 s; 10^5 near-duplicates: 21 s). The build must finish
-/// (times printed) and picks stay right.
+/// Regression (fixed by `bvh::tie_broken`): boxes whose PLOC merge costs
+/// tie, a regular row of equal objects and near-duplicates (distinct boxes,
+/// nearly the same place), built the top level as a chain, in quadratic
+/// time (10^5 in a row: 38 s; 10^5 near-duplicates: 21 s). The tree must be
+/// shallow (a chain of 10^5 would be thousands of levels deep) and picks
+/// stay right.
 #[test]
 fn regression_a_row_and_near_duplicates_build_and_pick_right() {
     let n = 100_000;
@@ -155,8 +156,8 @@ fn regression_a_row_and_near_duplicates_build_and_pick_right() {
     let row: Vec<Affine3A> = (0..n)
         .map(|i| Affine3A::from_translation(Vec3::X * (3 * i) as f32))
         .collect();
-    let (scene, seconds) = build(&row);
-    eprintln!("10^5 instances in a row: first query (top-level build) {seconds:.3} s");
+    let (scene, _) = build(&row);
+    assert_shallow(&scene, n, "a row");
     let mut rng = Rng(10);
     let settings = RayCastSettings::default();
     for _ in 0..50 {
@@ -178,8 +179,8 @@ fn regression_a_row_and_near_duplicates_build_and_pick_right() {
     let stack: Vec<Affine3A> = (0..n)
         .map(|i| Affine3A::from_translation(Vec3::Z * (i as f32 * 1e-6)))
         .collect();
-    let (scene, seconds) = build(&stack);
-    eprintln!("10^5 near-duplicates: first query (top-level build) {seconds:.3} s");
+    let (scene, _) = build(&stack);
+    assert_shallow(&scene, n, "near-duplicates");
     let ray = Ray::new(Vec3::new(0.3, 0.2, 5.0), -Vec3::Z);
     let (single, _) = build(&[Affine3A::IDENTITY]);
     let t0 = single.cast_ray(&ray, &settings).expect("hit").t;
@@ -187,4 +188,17 @@ fn regression_a_row_and_near_duplicates_build_and_pick_right() {
     let top_t = t0 - stack[n - 1].translation.z;
     assert!((got.t - top_t).abs() <= 4e-6, "t {} vs {top_t}", got.t);
     assert!(got.instance.0 as usize >= n - 8, "{:?}", got.instance);
+}
+
+/// The top level over `n` instances is a tree, not a chain: depth within a
+/// few times `log8 n` (a chain collapsed eight-wide would be about `n / 7`
+/// levels deep), fewer inner nodes than half the instances (measured for a
+/// row of 10^5: depth 7, 34,940 nodes), every instance in a leaf.
+fn assert_shallow(scene: &Scene, n: usize, what: &str) {
+    let stats = scene.top_level_stats();
+    eprintln!("{what}: {stats:?}");
+    let log8 = (n as f64).log(8.0).ceil() as usize;
+    assert!(stats.depth <= 4 * log8, "{what}: {stats:?}");
+    assert!(stats.nodes <= n / 2, "{what}: {stats:?}");
+    assert!(stats.leaves >= n / 8, "{what}: {stats:?}");
 }

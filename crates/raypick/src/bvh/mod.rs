@@ -29,4 +29,5 @@ pub use build::BvhPreset;
 pub(crate) use build::{build_triangles, tie_broken, to_obvhs};
 pub(crate) use slab::BoxRay;
 pub(crate) use traverse::{prefetch, PREFETCH_BYTES};
+pub use wide::BvhStats;
 pub(crate) use wide::{Bvh8, LaneRef};

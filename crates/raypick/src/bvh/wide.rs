@@ -344,4 +344,47 @@ impl<const C: usize> Bvh<C> {
     pub(crate) fn bytes(&self) -> usize {
         std::mem::size_of_val(self.nodes.as_slice())
     }
+
+    /// The tree's shape: levels of inner nodes, inner nodes, leaves.
+    pub(crate) fn stats(&self) -> BvhStats {
+        let mut stats = BvhStats {
+            depth: 0,
+            nodes: self.nodes.len(),
+            leaves: 0,
+        };
+        if self.nodes.is_empty() {
+            return stats;
+        }
+        // Explicit stack of (node, its level): no recursion, whatever the
+        // depth.
+        let mut stack = vec![(0usize, 1usize)];
+        while let Some((n, level)) = stack.pop() {
+            stats.depth = stats.depth.max(level);
+            for lane in 0..Self::WIDTH {
+                if !self.nodes[n].is_used(lane) {
+                    continue;
+                }
+                match self.nodes[n].lane(lane) {
+                    (child, 0) => stack.push((child as usize, level + 1)),
+                    _ => stats.leaves += 1,
+                }
+            }
+        }
+        stats
+    }
+}
+
+/// The shape of a BVH as queries walk it: how deep a walk can go and how
+/// much there is to walk. A well-built tree over `n` primitives has a depth
+/// of `O(log n)`; a depth near `n / leaf size` means the build degenerated
+/// into a chain.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BvhStats {
+    /// Levels of inner nodes from the root to the deepest leaf (0 for an
+    /// empty tree).
+    pub depth: usize,
+    /// Inner nodes, each of up to eight children.
+    pub nodes: usize,
+    /// Leaves (each a run of triangles, or of instances at the top level).
+    pub leaves: usize,
 }

@@ -17,6 +17,7 @@ use top_level::world_box;
 pub(crate) use top_level::TopLevel;
 
 use crate::bounds::Aabb;
+use crate::bvh::BvhStats;
 use crate::model::Model;
 
 /// Index of a model in its [`Scene`].
@@ -242,6 +243,12 @@ impl Scene {
     /// first need; call this to keep that cost off an interactive query).
     pub fn commit(&self) {
         self.top_level();
+    }
+
+    /// The shape of the top-level BVH over the instances (depth, nodes,
+    /// leaves), building it first if an edit dropped it.
+    pub fn top_level_stats(&self) -> BvhStats {
+        self.top_level().wide.stats()
     }
 
     /// Total triangles over live instances (instanced count).
