@@ -1,4 +1,4 @@
-//! The command line contract (DESIGN.md): field names, one-line errors,
+//! The command line contract (README, "The command"): field names, one-line errors,
 //! `pick --json` equal to a line of `cast --json` for the same ray.
 
 use std::io::Write;

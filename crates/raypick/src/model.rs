@@ -188,7 +188,7 @@ impl Model {
 
     /// Chooses how tangents are generated for a mesh with UVs and no
     /// supplied tangents (default [`TangentMethod::MikkTSpace`], the glTF
-    /// recommendation; [`TangentMethod::Lengyel`] is 10–70× cheaper).
+    /// recommendation; [`TangentMethod::Lengyel`] is 14–27× cheaper).
     pub fn with_tangent_method(self, method: TangentMethod) -> Self {
         Self {
             tangent_method: method,

@@ -1,4 +1,5 @@
-//! Bump (height) maps, normal maps and the perturbed normal (seed §1.1.5–1.1.6).
+//! Bump (height) maps, normal maps and the perturbed normal (Blinn,
+//! "Simulation of Wrinkled Surfaces", 1978; normal maps as RGB8 textures).
 //!
 //! # Texel addressing (both map types)
 //!
@@ -48,7 +49,7 @@ impl NormalMapConvention {
     }
 }
 
-/// Whether bump-map heights raise the surface or sink into it (seed §1.1.5).
+/// Whether bump-map heights raise the surface or sink into it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum BumpDirection {
     /// Heights point out of the surface: `n' = n − b_s·p_s − b_t·p_t`. The
@@ -226,7 +227,7 @@ impl HeightMap {
         (b_s, b_t)
     }
 
-    /// Seed §1.1.6: the normal map of this bump map. At texel `(i, j)`,
+    /// The normal map of this bump map. At texel `(i, j)`,
     /// `−b_s = b[i, j] − b[i+1, j]`, `−b_t = b[i, j] − b[i, j+1]` (wrapping), and
     /// the tangent-space normal is `normalize(−k·b_s, −k·b_t, 1)` with
     /// `k = strength` ([`BumpDirection::Outward`]; a negative strength gives
@@ -361,14 +362,14 @@ impl NormalMap {
     }
 }
 
-/// Seed §1.1.6: `R = (x + 1)/2` (likewise G, B) scaled to 0..=255 and rounded
+/// The RGB8 encoding of a unit vector: `R = (x + 1)/2` (likewise G, B) scaled to 0..=255 and rounded
 /// to nearest; components outside `[−1, 1]` are clamped, NaN gives 0.
 pub fn encode_rgb8(n: Vec3) -> [u8; 3] {
     n.to_array()
         .map(|x| (((x + 1.0) * 0.5).clamp(0.0, 1.0) * 255.0).round() as u8)
 }
 
-/// Seed §1.1.6: `x = 2R − 1` (R in `[0, 1]`, i.e. `2·byte/255 − 1`), not
+/// The RGB8 decoding: `x = 2R − 1` (R in `[0, 1]`, i.e. `2·byte/255 − 1`), not
 /// renormalised. For `|x| ≤ 1`, `decode_rgb8(encode_rgb8(n))` is within
 /// `1/255` of `n` per component (half of the step `2/255`).
 pub fn decode_rgb8(rgb: [u8; 3]) -> Vec3 {
@@ -387,7 +388,7 @@ pub fn perturb_tangent_space(frame: (Vec3, Vec3, Vec3), n_ts: Vec3) -> Vec3 {
     (t * m.x + b * m.y + n * m.z).normalize_or(n.normalize_or(Vec3::Z))
 }
 
-/// The view-space route (seed §1.1.5), valid for an orthonormal
+/// The view-space route of bump mapping, valid for an orthonormal
 /// `(p_s, p_t, n)`: `n' = normalize(n ∓ b_s·p_s ∓ b_t·p_t)` with the sign of
 /// `direction` (`Outward` subtracts). `b_s`, `b_t` in the units the frame's
 /// vectors are scaled for (per texel with unit `p_s`, `p_t`, as
@@ -404,7 +405,7 @@ pub fn perturb_view_space(
     (n + k * (b_s * p_s + b_t * p_t)).normalize_or(n.normalize_or(Vec3::Z))
 }
 
-/// The form for a non-orthogonal `(p_s, p_t, n)` (seed §1.1.5):
+/// Blinn's form for a non-orthogonal `(p_s, p_t, n)`:
 /// `n' = normalize(n ± σ·(b_s·(p_t × n) + b_t·(n × p_s)))`, `+` for
 /// `Inward`.
 ///

@@ -1,7 +1,7 @@
-//! The top level under duplicates (FACTS.md trap 3: many instances with
-//! identical boxes made obvhs's PLOC build a chain, depth n, quadratic time,
-//! and `build_cwbvh` overflowed the stack). The first query builds the top
-//! level; it must finish (its time is printed, not asserted) and picks must
+//! The top level under duplicates (many instances with identical boxes made
+//! obvhs's PLOC build a chain: depth n, quadratic time, and a stack overflow
+//! in `build_cwbvh`). The first query builds the top level; it must be
+//! shallow (depth and node count asserted, not time) and picks must
 //! stay right.
 //!
 //! Oracles: with every instance identical, the closest hit is the pick of a

@@ -3,10 +3,10 @@
 //! `Projection::Orthographic`) straight down each axis (±x, ±y, ±z) over a
 //! UV sphere of 101,760 triangles, from distances 3, 10, 100, 1e3 and 1e4.
 //!
-//! FACTS.md trap 1: obvhs's own slab test clamps `1/0` to 2^23 and culled
+//! A trap found in obvhs 0.4: its own slab test clamps `1/0` to 2^23 and culled
 //! nodes wrongly when the ray origin lay within about `t·2^-23` of a node
 //! face: 1.14 % of such picks were wrong at distance 1000. Our traversal
-//! (src/bvh.rs) takes IEEE reciprocals and ignores the `0·∞` NaN lane; this
+//! (crates/raypick/src/bvh/slab.rs) takes IEEE reciprocals and ignores the `0·∞` NaN lane; this
 //! test checks it. Node faces lie at vertex coordinates, so besides a grid of
 //! camera pixels it casts rays through exact vertex coordinates (the origin
 //! exactly on node faces, the NaN case).

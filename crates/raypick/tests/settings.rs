@@ -1,6 +1,6 @@
 //! Query settings against analytic answers and the f64 brute force:
 //! `t_min` / `t_max` (inclusive ends; a hit at t = 5e-5 with `t_min` = 0 is
-//! found, FACTS.md trap 2: obvhs's CwBvh culled nodes with a fixed 1e-4),
+//! found: obvhs's CwBvh culled nodes with a fixed 1e-4),
 //! masks, instance filters on all three queries, all-hits order and count,
 //! and invalid input (NaN, infinite or zero rays; NaN or inverted t ranges):
 //! no hit and no panic.

@@ -59,9 +59,9 @@ where
     a[0] * weights[0] + a[1] * weights[1] + a[2] * weights[2]
 }
 
-/// Seed §1.1.4: `M_vt`, the matrix whose **rows** are `p_s = t`, `p_t = b` and
-/// `n`. It takes a direction from the frame's space (view or world) to tangent
-/// coordinates: `M_vt · L = (L·t, L·b, L·n)`.
+/// `M_vt`, the view-to-tangent matrix of normal mapping, whose **rows** are
+/// `p_s = t`, `p_t = b` and `n`. It takes a direction from the frame's space
+/// (view or world) to tangent coordinates: `M_vt · L = (L·t, L·b, L·n)`.
 ///
 /// For an orthonormal frame (as from [`orthonormal_frame`]) it is a rotation
 /// (or a reflection when `w = −1`) and its inverse, back from tangent

@@ -16,7 +16,7 @@ pub(super) fn cross_axis(n: Vec3) -> Vec4 {
     s.normalize().extend(1.0)
 }
 
-/// Seed §1.1.2 for one triangle of nonzero UV area: `(∂P/∂s, ∂P/∂t)`, or
+/// Lengyel's solve for one triangle of nonzero UV area: `(∂P/∂s, ∂P/∂t)`, or
 /// `None` if the solution overflowed.
 pub(super) fn lengyel_triangle(p: [Vec3; 3], uv: [Vec2; 3]) -> Option<Accum> {
     let (ab, ac) = (p[1] - p[0], p[2] - p[0]);
@@ -38,7 +38,7 @@ pub(super) fn lengyel(mesh: &Prepared, normals: &[Vec3]) -> Vec<Vec4> {
     finish_all(mesh, normals, &acc)
 }
 
-/// Seed §1.1.3 for one triangle: `Σ_edges (b − a)/|b − a| · (s_b − s_a)`.
+/// The edge-sum approximation for one triangle: `Σ_edges (b − a)/|b − a| · (s_b − s_a)`.
 fn edge_sum_triangle(p: [Vec3; 3], uv: [Vec2; 3]) -> Option<Accum> {
     let mut c = Accum::default();
     for (a, b) in [(0, 1), (1, 2), (2, 0)] {

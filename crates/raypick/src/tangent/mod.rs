@@ -76,7 +76,7 @@ use methods::{cross_axis, edge_least_squares, edge_sum, lengyel, mikktspace};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 #[non_exhaustive]
 pub enum TangentMethod {
-    /// Seed §1.1.1, the "cheating" method: `t = normalize(x̂ × n)`, `w = +1`
+    /// The "cheating" method of the normal-mapping literature: `t = normalize(x̂ × n)`, `w = +1`
     /// (so the bitangent is `n × t`). Falls back to `ŷ × n` within 0.057° of
     /// `±x̂`.
     ///
@@ -85,20 +85,21 @@ pub enum TangentMethod {
     /// at all (tens of degrees off on any real mapping), and it jumps where the
     /// normal crosses `±x̂`. Fine for structureless bump noise only.
     CrossAxis,
-    /// Seed §1.1.2, Lengyel's method: per triangle solve
+    /// Lengyel's method ("Computing Tangent Space Basis Vectors for an
+    /// Arbitrary Mesh", 2001): per triangle solve
     /// `[ab ac] = [s t]·[[ds1 ds2][dt1 dt2]]`, sum the unnormalised `s`, `t`
     /// of the incident triangles (dominant UV side only), Gram–Schmidt
     /// against the vertex normal, `w = sign(dot(cross(n, s), t))`.
     ///
-    /// Cost: one pass over triangles, one over vertices (9–70× cheaper than
-    /// MikkTSpace). Converges to `∂P/∂u` under refinement: second order on
+    /// Cost: one pass over triangles, one over vertices (14–27× cheaper than
+    /// MikkTSpace at 256–16k triangles, docs/tangents.md). Converges to `∂P/∂u` under refinement: second order on
     /// regular grids, first order on irregular ones.
     /// Fails: a triangle with zero UV area has no solution (here: skipped);
     /// vertices shared across a UV mirror line get one side's frame (module
     /// docs); nearly degenerate UV triangles produce huge `s` that dominate
     /// the sum.
     Lengyel,
-    /// Seed §1.1.3, the approximate edge-sum method: every edge `a→b` of every
+    /// The approximate edge-sum method: every edge `a→b` of every
     /// triangle adds `(b − a)/|b − a| · (s_b − s_a)` to `s` (likewise `t`) of
     /// the triangle's three vertices; then Gram–Schmidt and `w` as Lengyel.
     ///
@@ -123,7 +124,7 @@ pub enum TangentMethod {
     /// glTF 2.0 names for generating missing tangents): angle-weighted, splits
     /// vertices by handedness internally.
     ///
-    /// Cost: 9–70× Lengyel, growing with the mesh size (about 5 µs per
+    /// Cost: 14–27× Lengyel, growing with the mesh size (about 5 µs per
     /// triangle at 16k triangles).
     /// This is the default because glTF 2.0 says implementations SHOULD
     /// generate missing tangents with it, so normal maps baked by tools match.

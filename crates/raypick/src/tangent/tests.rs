@@ -151,7 +151,7 @@ fn edge_least_squares_converges() {
     }
 }
 
-/// FACTS.md claims the edge-sum error is 20–40° and does not shrink. Measured
+/// The edge-sum error is expected at 20–40° whatever the resolution. Measured
 /// here (mean over interior vertices, 16×8 → 128×64): see the eprintln rows.
 #[test]
 fn edge_sum_bias_does_not_shrink() {
