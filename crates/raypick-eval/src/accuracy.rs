@@ -17,8 +17,7 @@
 //!   slips between two triangles goes on to hit the far side from behind
 //!   (the mesh is closed and the eye outside), or misses.
 //!
-//! FACTS.md ("Precision far from the origin") has the figures this
-//! reproduces: what decides accuracy is whether the large translations
+//! What it shows (docs/benchmarks.md has the figures): what decides accuracy is whether the large translations
 //! cancel before anything is rounded, not model space versus view space.
 
 use std::fmt;

@@ -10,7 +10,8 @@
 //! - [`RayClass::Orthographic`]: orthographic pixel grids looking exactly
 //!   along `−z`, `+x` (from 2 scene radii), `−y` and `+z` (from 80: far,
 //!   yet within D/s ≤ 1e3 where Embree's f32 instance inverse stays close):
-//!   axis-aligned rays, a known BVH trap (FACTS.md);
+//!   axis-aligned rays, a known BVH trap (obvhs's own slab test clamps
+//!   `1/0` to `2^23`);
 //! - [`RayClass::Edge`] / [`RayClass::Vertex`]: from random points on a
 //!   sphere around the scene, aimed exactly (in f64, rounded once) at a
 //!   random point of an edge shared by two triangles of a mesh, or at a
@@ -35,7 +36,7 @@
 //! `S = cond(M) · (|o| + |T|) + |p|` the magnitude rounded when the ray
 //! enters the instance (`M` its linear part, `T` its translation, `o` the
 //! ray origin, `p` the hit point; Embree applies an f32 inverse to `o`, so
-//! its error grows with `|o|`, FACTS.md). A disagreement is a **tie**,
+//! its error grows with `|o|`). A disagreement is a **tie**,
 //! counted apart, when rounding may legitimately decide it:
 //! - both sides hit triangles whose planes meet the ray at the same `t`
 //!   within [`TIE_SAME_T`] relative (coincident or coplanar geometry), or
@@ -888,7 +889,7 @@ impl<'a> Targets<'a> {
                 };
                 // Near and far views: far from the camera an origin lies
                 // within t·2⁻²³ of node faces, where axis-aligned rays
-                // once went wrong (FACTS.md, obvhs trap 1).
+                // once went wrong in obvhs's own slab test.
                 let views = [
                     (DVec3::Z, 2.0, Vec3::Y),
                     (DVec3::NEG_X, 2.0, Vec3::Y),

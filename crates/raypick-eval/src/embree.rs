@@ -15,10 +15,9 @@
 //! - Every live instance becomes one Embree instance of that scene with the
 //!   same affine transform (column-major 4×4). Embree moves the ray into the
 //!   instance with an f32 inverse applied to the origin, so far from the
-//!   origin it loses `ulp(D)/scale` (FACTS.md, "Precision far from the
-//!   origin"): compare with raypick only where `D/s ≤ 1e3`.
+//!   origin it loses `ulp(D)/scale` (`raypick accuracy` measures it): compare with raypick only where `D/s ≤ 1e3`.
 //! - Both levels use `RTC_SCENE_FLAG_ROBUST` (without it Embree leaks on
-//!   4–30 % of edge- and vertex-aimed rays, FACTS.md).
+//!   4–30 % of edge- and vertex-aimed rays, as measured here).
 //! - An instance whose mask is 0 is left out: no raypick query can hit it.
 //!   Other masks are not applied (the queries here take no settings).
 //!

@@ -386,7 +386,7 @@ fn crosscheck_on_procedural_scenes_has_no_disagreements_and_meets_the_targets() 
 #[test]
 fn crosscheck_far_from_the_origin_still_has_no_disagreements() {
     // The same scene around (600, −300, 200): D/s ≤ 1e3 for every instance.
-    // Embree's f32 inverse drifts here (FACTS.md), so only the absence of
+    // Embree's f32 inverse drifts here, so only the absence of
     // non-tie disagreements is asserted; the errors are printed.
     let scene = procedural_scene(3, Vec3::new(600.0, -300.0, 200.0));
     let report = crosscheck(&scene, 1000, 3);
@@ -442,7 +442,7 @@ fn crosscheck_reports_hits_that_agree_only_roughly_as_imprecise() {
 fn on_a_closed_sphere_watertight_never_leaks_and_mt_does() {
     // Oracle for a leak: the f64 brute force confirms the surface that the
     // other side hit. Watertight must never pass through a shared edge or
-    // vertex; Möller–Trumbore does (FACTS.md), which shows the count works.
+    // vertex; Möller–Trumbore does, which shows the count works.
     let mut scene = Scene::new();
     let m = scene.add_model(Model::new(icosphere(3, 1.0, Vec3::ZERO)));
     scene.add_instance(m, Affine3A::IDENTITY).unwrap();

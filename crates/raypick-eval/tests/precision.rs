@@ -1,5 +1,4 @@
-//! Precision far from the origin (issue 5, "The chart"; FACTS.md,
-//! "Precision far from the origin"): an object of size s at distance D,
+//! Precision far from the origin: an object of size s at distance D,
 //! the camera near it, hit points compared with the f64 brute-force oracle of
 //! tests/common (not with the accuracy module's own reference, which is
 //! itself checked against it here).

@@ -1,4 +1,4 @@
-//! Trackball properties (issue 6). Every configuration randomises the
+//! Trackball properties. Every configuration randomises the
 //! object's rotation `R_w`, the camera's rotation `R_v`, the camera position,
 //! the projection and an off-axis object position: with `R_v = I`, or the
 //! object on the optical axis, a wrong axis formula can pass.

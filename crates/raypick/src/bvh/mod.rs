@@ -5,9 +5,8 @@
 //! collapse).
 //!
 //! We walk our own collapse of obvhs's `Bvh2` nodes (they are plain data)
-//! instead of calling its `ray_traverse`, for three measured reasons
-//! (FACTS.md):
-//! its slab test clamps `1/0` to `2^23`, which culls nodes wrongly for the
+//! instead of calling its `ray_traverse`, for three measured reasons: its
+//! slab test clamps `1/0` to `2^23`, which culls nodes wrongly for the
 //! axis-aligned rays of orthographic editor views; its box test is not
 //! conservative, which loses watertightness at node boundaries; and its
 //! closest-hit bookkeeping (`hit.t < ray.tmax`) cannot be nested. Ours is

@@ -13,7 +13,7 @@ fn unit_box() -> ObvhsAabb {
 
 #[test]
 fn axis_aligned_rays_on_and_inside_faces_enter() {
-    // Regression (FACTS.md trap 1): obvhs clamps 1/0 to 2^23 and culled
+    // Regression (a trap of obvhs 0.4): obvhs clamps 1/0 to 2^23 and culled
     // boxes for axis-aligned rays whose origin is near a face.
     let b = unit_box();
     for o in [

@@ -5,7 +5,8 @@
 //! same cheap [`TriangleHit`] with barycentrics in the Möller–Trumbore /
 //! Embree convention `P = (1 − u − v)·v0 + u·v1 + v·v2`, edges inclusive,
 //! `t ∈ [t_min, t_max]` inclusive, and no absolute epsilon anywhere (a fixed
-//! determinant epsilon rejects every triangle of a small mesh, FACTS.md).
+//! determinant epsilon of 1e-6 rejects every triangle of a mesh of radius
+//! 2e-3).
 //!
 //! The scalar kernels are public ([`moller_trumbore`], [`watertight`] with
 //! its [`ShearedRay`]); the packet kernels the model BVH's leaves run are the

@@ -8,8 +8,9 @@ use super::TriangleHit;
 /// without the classic absolute determinant epsilon.
 ///
 /// Fast, but not watertight: a ray aimed exactly at an edge shared by two
-/// triangles can miss both (7–11 % of edge-aimed rays, FACTS.md), because each
-/// triangle rounds its own `u`, `v` differently. Parallel rays (`det == 0`)
+/// triangles can miss both (2–12 % of edge-aimed rays in
+/// `tests/watertight.rs`), because each triangle rounds its own `u`, `v`
+/// differently. Parallel rays (`det == 0`)
 /// and non-finite intermediate values miss.
 #[inline]
 pub fn moller_trumbore(
