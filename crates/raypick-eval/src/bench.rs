@@ -39,6 +39,29 @@ pub struct Row {
     /// call), measured as an empty pick in the same rounds and already
     /// subtracted from `median_ns` and `p99_ns`.
     pub harness_ns: f64,
+    /// The Cargo profile of the build measured ([`PROFILE`]).
+    pub profile: &'static str,
+    /// The instruction set raypick's queries ran in (`avx2` or `baseline`).
+    pub isa: &'static str,
+}
+
+/// The Cargo profile this bench was built in. Figures are meant for the
+/// `lto` profile (fat LTO, one codegen unit); `release` is lighter to build
+/// and a few per cent slower.
+pub const PROFILE: &str = env!("RAYPICK_PROFILE");
+
+/// What a report measured: the build's profile and the queries'
+/// instruction set, as the tables' first line says it.
+pub fn measured_build() -> String {
+    format!(
+        "Profile `{PROFILE}`{}, raypick in {} (`RAYPICK_ISA=baseline` forces the baseline).",
+        if PROFILE == "lto" {
+            ""
+        } else {
+            " (not `lto`, which the published figures use)"
+        },
+        raypick::query::InstructionSet::current().name()
+    )
 }
 
 /// The ladder plus (100, 1e3), so that 1e2 and 1e5 instances of the
@@ -284,6 +307,8 @@ pub fn run(config: &BenchConfig, mut on_row: impl FnMut(&Row)) -> BenchReport {
                 bytes_per_triangle: m.bytes_per_triangle,
                 picks: n,
                 harness_ns,
+                profile: PROFILE,
+                isa: raypick::query::InstructionSet::current().name(),
             };
             on_row(&row);
             report.rows.push(row);
@@ -348,9 +373,8 @@ fn batch_throughput(w: &Workload, rays: &[Ray]) -> (f64, f64, usize) {
 }
 
 fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
-    let mut s = String::from(
-        "| instances | triangles/model | method | median ns | p99 ns | × raypick-watertight | build ms | BVH+tri bytes/tri |\n|---:|---:|---|---:|---:|---:|---:|---:|\n",
-    );
+    let mut s = format!("{}\n\n", measured_build());
+    s += "| instances | triangles/model | method | median ns | p99 ns | × raypick-watertight | build ms | BVH+tri bytes/tri |\n|---:|---:|---|---:|---:|---:|---:|---:|\n";
     for r in rows {
         let base = rows
             .iter()

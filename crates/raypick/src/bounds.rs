@@ -138,6 +138,7 @@ impl BoundingSphere {
     /// the discriminant is `r² − |f − (f·d/d·d) d|²`, the squared distance
     /// from the centre to the line, which does not cancel catastrophically
     /// when the sphere is far away.
+    #[inline(always)]
     pub fn intersects_ray(&self, origin: Vec3A, direction: Vec3A, t_min: f32, t_max: f32) -> bool {
         // Most candidates a pick reaches are hit squarely: the same test in
         // f32 accepts them without the f64 one. Only its accepts are used,
@@ -148,6 +149,7 @@ impl BoundingSphere {
 
     /// The verdict that may reject, in f64, exact enough far from the
     /// origin.
+    #[inline(always)]
     fn intersects_ray_f64(&self, origin: Vec3A, direction: Vec3A, t_min: f32, t_max: f32) -> bool {
         let o = DVec3::from(Vec3::from(origin));
         let d = DVec3::from(Vec3::from(direction));

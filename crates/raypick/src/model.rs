@@ -9,6 +9,7 @@ use obvhs::triangle::Triangle;
 
 use crate::bounds::{Aabb, BoundingSphere};
 use crate::bvh::{self, BoxRay, Bvh8, BvhPreset};
+use crate::isa::Isa;
 use crate::kernel::{
     self, Packed, PacketHits, RayLanes, ShearedLanes, TriangleHit, TrianglePacket,
 };
@@ -18,7 +19,7 @@ use crate::tangent::TangentMethod;
 /// A mesh ready for queries: the mesh behind an `Arc` (never copied per
 /// instance), an 8-wide BVH over its triangles (built by obvhs as a BVH2,
 /// then collapsed), the triangle corners laid out in BVH leaf order, four
-/// to a packet, for the packet kernels (four lanes, or with AVX eight: a
+/// to a packet, for the packet kernels (four lanes, or in AVX2 eight: a
 /// leaf's packets two at a time), and a padded bounding sphere.
 pub struct Model {
     mesh: Arc<Mesh>,
@@ -261,9 +262,10 @@ impl Model {
     }
 
     /// Visits every triangle the local ray meets in `[t_min, t_max]`, leaves
-    /// nearest first; `visit` may shrink `t_max` or break.
+    /// nearest first; `visit` may shrink `t_max` or break. In instruction
+    /// set `I` (inlined into its caller, as everything below).
     #[inline(always)]
-    pub(crate) fn for_each_hit(
+    pub(crate) fn for_each_hit<I: Isa>(
         &self,
         ray: &LocalRay,
         box_ray: &BoxRay,
@@ -275,36 +277,28 @@ impl Model {
         // A leaf's first packet and the next lines: a whole packet, and the
         // start of the next for leaves of more than four (0, 2 or 3 lines
         // were no faster).
-        let prefetch_leaf = |first: u32| {
-            bvh::prefetch(packets.as_ptr().wrapping_add(first as usize / 4), 4);
-        };
-        self.bvh.traverse(
+        self.bvh.traverse_in::<I>(
             box_ray,
             t_min,
             t_max,
-            prefetch_leaf,
+            #[inline(always)]
+            |first| bvh::prefetch(packets.as_ptr().wrapping_add(first as usize / 4), 4),
+            #[inline(always)]
             |first, count, t_max| {
                 let (first, end) = (first as usize, (first + count) as usize);
-                // The lanes of a packet test of `width` lanes from slot
-                // `base` that lie inside the leaf's slots.
-                let in_leaf = |base: usize, width: usize| {
-                    let lo = first.saturating_sub(base);
-                    let hi = (end - base).min(width);
-                    (1u32 << hi) - (1u32 << lo)
-                };
                 let first_packet = first / 4;
                 let last = end.div_ceil(4);
-                // With AVX, the leaf's packets two at a time (eight lanes),
+                // In AVX2, the leaf's packets two at a time (eight lanes),
                 // then the one left over.
-                #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+                #[cfg(target_arch = "x86_64")]
                 let first_packet = {
                     let mut packet = first_packet;
-                    while packet + 2 <= last {
+                    while I::WIDE && packet + 2 <= last {
                         let pair: &[TrianglePacket; 2] =
                             packets[packet..packet + 2].try_into().expect("two packets");
                         let base = 4 * packet;
                         let hits = ray.hits(pair, t_min, *t_max);
-                        visit_hits(pair, hits, in_leaf(base, 8), t_max, &mut visit)?;
+                        visit_hits(pair, hits, in_leaf(first, end, base, 8), t_max, &mut visit)?;
                         packet += 2;
                     }
                     packet
@@ -312,12 +306,21 @@ impl Model {
                 for (i, one) in packets[first_packet..last].iter().enumerate() {
                     let base = 4 * (first_packet + i);
                     let hits = ray.hits(one, t_min, *t_max);
-                    visit_hits(one, hits, in_leaf(base, 4), t_max, &mut visit)?;
+                    visit_hits(one, hits, in_leaf(first, end, base, 4), t_max, &mut visit)?;
                 }
                 ControlFlow::Continue(())
             },
         )
     }
+}
+
+/// The lanes of a packet test of `width` lanes from slot `base` that lie
+/// inside the leaf's slots `first..end`.
+#[inline(always)]
+fn in_leaf(first: usize, end: usize, base: usize, width: usize) -> u32 {
+    let lo = first.saturating_sub(base);
+    let hi = (end - base).min(width);
+    (1u32 << hi) - (1u32 << lo)
 }
 
 /// Visits the kernel's `hits` on `packet` in the lanes of `in_leaf`, lane

@@ -154,7 +154,8 @@ impl ChildBoxes for BoxRays {
 /// the same operations in the same order as [`BoxRays::entries`], so the
 /// same roundings, verdicts and entry values (AVX's `vmaxps`/`vminps`
 /// return their second operand on NaN exactly as SSE's do). For even `C`
-/// only: the walk chooses it only then, and only when the CPU has AVX.
+/// only: the walk chooses it only then, and only in its AVX2 instance
+/// ([`crate::isa`]), which runs only on a CPU with AVX2.
 #[cfg(target_arch = "x86_64")]
 pub(super) struct BoxRays8 {
     origin: [std::arch::x86_64::__m256; 3],
@@ -169,13 +170,13 @@ impl ChildBoxes for BoxRays8 {
     #[inline(always)]
     fn new(ray: &BoxRay, t_min: f32) -> Self {
         use std::arch::x86_64::_mm256_set1_ps;
-        // No closures (nor `array::map`) here or below: a closure is a
-        // function of its own, compiled without AVX, into which the
-        // intrinsics would not inline.
+        // No closures (nor `array::map`) here or below: a closure not
+        // inlined is a function of its own, compiled without AVX, into
+        // which the intrinsics would not inline.
         #[inline(always)]
         fn splat(v: Vec3A) -> [std::arch::x86_64::__m256; 3] {
             let [x, y, z] = v.to_array();
-            // SAFETY: only reached from `Bvh::walk_avx`, on a CPU with AVX.
+            // SAFETY: only reached on a CPU with AVX (see the type's docs).
             unsafe { [_mm256_set1_ps(x), _mm256_set1_ps(y), _mm256_set1_ps(z)] }
         }
         let n = ray.negative;
@@ -218,12 +219,4 @@ impl ChildBoxes for BoxRays8 {
         }
         (entries, mask)
     }
-}
-
-/// Whether this CPU runs [`BoxRays8`] (std caches the answer: one load).
-/// The AVX tests are skipped where it does not, as the traversal never
-/// chooses it there.
-#[cfg(target_arch = "x86_64")]
-pub(super) fn has_avx() -> bool {
-    std::is_x86_feature_detected!("avx")
 }

@@ -6,6 +6,8 @@ use obvhs::{aabb::Aabb as ObvhsAabb, bvh2::Bvh2, triangle::Triangle};
 use super::build::*;
 use super::slab::*;
 use super::wide::*;
+#[cfg(target_arch = "x86_64")]
+use crate::isa::cpu_has_avx2;
 
 fn unit_box() -> ObvhsAabb {
     ObvhsAabb::new(Vec3A::ZERO, Vec3A::ONE)
@@ -278,7 +280,7 @@ fn four_and_eight_lane_tests_equal_the_scalar_slab_test() {
     wide_test_equals_the_scalar_slab_test::<1, BoxRays>();
     wide_test_equals_the_scalar_slab_test::<2, BoxRays>();
     #[cfg(target_arch = "x86_64")]
-    if has_avx() {
+    if cpu_has_avx2() {
         wide_test_equals_the_scalar_slab_test::<2, BoxRays8>();
         wide_test_equals_the_scalar_slab_test::<4, BoxRays8>();
     }
@@ -306,7 +308,7 @@ fn missing_children_are_never_entered() {
                                 .entries(&Node::<2>::EMPTY, t_max)
                                 .1,
                             #[cfg(target_arch = "x86_64")]
-                            if has_avx() {
+                            if cpu_has_avx2() {
                                 BoxRays8::new(&ray, t_min)
                                     .entries(&Node::<2>::EMPTY, t_max)
                                     .1
@@ -557,7 +559,7 @@ fn the_avx_walk_opens_the_same_leaves_in_the_same_order_as_the_sse_walk() {
     // on the trees the engine builds (8-wide, small subtrees merged),
     // closest-hit style: `t_max` shrinks to each leaf's entry, so the
     // order of visits and every culling decision must agree.
-    if !has_avx() {
+    if !cpu_has_avx2() {
         return;
     }
     let (_, bvh2) = soup(3000, BvhPreset::Medium);
@@ -586,8 +588,7 @@ fn the_avx_walk_opens_the_same_leaves_in_the_same_order_as_the_sse_walk() {
                 ControlFlow::Continue(())
             };
             let _ = if avx {
-                // SAFETY: `has_avx` above.
-                unsafe { wide.walk_avx(&ray, 0.0, &mut t_max, |_| {}, leaf) }
+                wide.walk::<BoxRays8>(&ray, 0.0, &mut t_max, |_| {}, leaf)
             } else {
                 wide.walk::<BoxRays>(&ray, 0.0, &mut t_max, |_| {}, leaf)
             };

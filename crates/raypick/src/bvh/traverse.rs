@@ -4,9 +4,10 @@ use std::mem::MaybeUninit;
 use std::ops::ControlFlow;
 
 #[cfg(target_arch = "x86_64")]
-use super::slab::{has_avx, BoxRays8};
+use super::slab::BoxRays8;
 use super::slab::{BoxRay, BoxRays, ChildBoxes};
 use super::wide::{Bvh, Node};
+use crate::isa::{self, Isa, PerIsa};
 
 /// x86-64.
 /// Asks the cache for the `lines` 64-byte lines from `start` without
@@ -62,10 +63,59 @@ impl<const C: usize> Bvh<C> {
     /// triangles), so the box would only repeat that work.
     ///
     /// The node test runs eight lanes at a time in AVX ([`BoxRays8`]) for
-    /// even `C` on a CPU that has it, else in `Vec4`s ([`BoxRays`]): the
-    /// same verdicts and entries, so the same visits in the same order.
+    /// even `C` when queries run in AVX2 ([`crate::isa`]), else in `Vec4`s
+    /// ([`BoxRays`]): the same verdicts and entries, so the same visits in
+    /// the same order. The closures are compiled for AVX2 only where they
+    /// are inlined; the queries use [`Bvh::traverse_in`] from inside their
+    /// own dispatch instead.
+    #[cfg_attr(
+        not(test),
+        allow(dead_code, reason = "for walks outside a query's dispatch")
+    )]
     #[inline(always)]
     pub(crate) fn traverse(
+        &self,
+        ray: &BoxRay,
+        t_min: f32,
+        t_max: &mut f32,
+        prefetch_leaf: impl Fn(u32),
+        leaf: impl FnMut(u32, u32, &mut f32) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        struct Traverse<'a, const C: usize, P, L> {
+            bvh: &'a Bvh<C>,
+            ray: &'a BoxRay,
+            t_min: f32,
+            t_max: &'a mut f32,
+            prefetch_leaf: P,
+            leaf: L,
+        }
+        impl<const C: usize, P, L> PerIsa for Traverse<'_, C, P, L>
+        where
+            P: Fn(u32),
+            L: FnMut(u32, u32, &mut f32) -> ControlFlow<()>,
+        {
+            type Output = ControlFlow<()>;
+            #[inline(always)]
+            fn run<I: Isa>(self) -> ControlFlow<()> {
+                let t = self;
+                t.bvh
+                    .traverse_in::<I>(t.ray, t.t_min, t.t_max, t.prefetch_leaf, t.leaf)
+            }
+        }
+        isa::dispatch(Traverse {
+            bvh: self,
+            ray,
+            t_min,
+            t_max,
+            prefetch_leaf,
+            leaf,
+        })
+    }
+
+    /// [`Bvh::traverse`] in instruction set `I`, for code already running
+    /// in it (inlined, so that it is compiled for `I`).
+    #[inline(always)]
+    pub(crate) fn traverse_in<I: Isa>(
         &self,
         ray: &BoxRay,
         t_min: f32,
@@ -83,26 +133,10 @@ impl<const C: usize> Bvh<C> {
             return ControlFlow::Continue(());
         }
         #[cfg(target_arch = "x86_64")]
-        if C % 2 == 0 && has_avx() {
-            // SAFETY: the CPU has AVX.
-            return unsafe { self.walk_avx(ray, t_min, t_max, prefetch_leaf, leaf) };
+        if I::WIDE && C % 2 == 0 {
+            return self.walk::<BoxRays8>(ray, t_min, t_max, prefetch_leaf, leaf);
         }
         self.walk::<BoxRays>(ray, t_min, t_max, prefetch_leaf, leaf)
-    }
-
-    /// [`Bvh::walk`] with the slab test in AVX ([`BoxRays8`]), the whole
-    /// walk compiled for AVX so that the 256-bit operations inline.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    pub(super) unsafe fn walk_avx(
-        &self,
-        ray: &BoxRay,
-        t_min: f32,
-        t_max: &mut f32,
-        prefetch_leaf: impl Fn(u32),
-        leaf: impl FnMut(u32, u32, &mut f32) -> ControlFlow<()>,
-    ) -> ControlFlow<()> {
-        self.walk::<BoxRays8>(ray, t_min, t_max, prefetch_leaf, leaf)
     }
 
     /// The walk of [`Bvh::traverse`] over a tree of at least one node, with

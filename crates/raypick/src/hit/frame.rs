@@ -57,6 +57,7 @@ impl TangentFrame {
     /// transpose) and whether `linear` mirrors already known: how a hit's
     /// model-space frame reaches world space through what an [`Instance`](crate::Instance)
     /// caches.
+    #[inline(always)]
     pub(crate) fn through(
         linear: &Mat3A,
         normal_matrix: &Mat3A,

@@ -4,6 +4,7 @@
 use glam::{DVec3, Vec3, Vec3A};
 
 use super::{Hit, RayHit, TangentFrame};
+use crate::isa::{self, Isa, PerIsa};
 use crate::model::ModelHit;
 use crate::scene::{Instance, InstanceId, Scene};
 use crate::tangent::{barycentric_mix, interpolated_tangent};
@@ -19,6 +20,7 @@ use crate::tangent::{barycentric_mix, interpolated_tangent};
 /// rounding turns the normal by about ε·κ at most, κ = `||M|·|n|| / |M·n|`
 /// (measured: 0.85 ε·κ against the same product in f64), the order of the
 /// rounding already in the cached matrix.
+#[inline(always)]
 fn world_geometric_normal(inst: &Instance, corners: [Vec3; 3]) -> Vec3 {
     let local = winding_normal(corners);
     let largest = local.abs().max_element();
@@ -41,6 +43,7 @@ impl Scene {
     /// The short record of a kernel hit on instance `index`: the one place
     /// where the kernel's face (of the model's winding) becomes the face of
     /// the world's winding.
+    #[inline(always)]
     pub(crate) fn ray_hit(&self, index: u32, inst: &Instance, mh: &ModelHit) -> RayHit {
         RayHit {
             instance: InstanceId(index),
@@ -61,13 +64,23 @@ impl Scene {
     /// is not in its model's mesh; a moved instance gives the record on its
     /// current transform.
     pub fn complete_hit(&self, hit: &RayHit) -> Option<Hit> {
-        let inst = self.instance(hit.instance)?;
-        let mesh = self.models[inst.model.0 as usize].mesh();
-        if hit.triangle as usize >= mesh.triangles().len() {
-            return None;
+        /// The record's code in the queries' instruction set.
+        struct CompleteHit<'a>(&'a Scene, &'a RayHit);
+        impl PerIsa for CompleteHit<'_> {
+            type Output = Option<Hit>;
+            #[inline(always)]
+            fn run<I: Isa>(self) -> Option<Hit> {
+                let CompleteHit(scene, hit) = self;
+                let inst = scene.instance(hit.instance)?;
+                let mesh = scene.models[inst.model.0 as usize].mesh();
+                if hit.triangle as usize >= mesh.triangles().len() {
+                    return None;
+                }
+                let corners = mesh.triangle_positions(hit.triangle as usize);
+                Some(scene.record(inst, *hit, corners))
+            }
         }
-        let corners = mesh.triangle_positions(hit.triangle as usize);
-        Some(self.record(inst, *hit, corners))
+        isa::dispatch(CompleteHit(self, hit))
     }
 
     /// The unit world normal of `triangle` of `instance` as wound in world
@@ -88,6 +101,7 @@ impl Scene {
     /// The surface record of `ray_hit` on `inst`, whose triangle has the
     /// model-space `corners` (from the leaf packet the traversal tested, or
     /// from the mesh): the world point, the UV and the shading frame.
+    #[inline(always)]
     pub(crate) fn record(&self, inst: &Instance, ray_hit: RayHit, corners: [Vec3; 3]) -> Hit {
         let model = &self.models[inst.model.0 as usize];
         let mesh = model.mesh();
@@ -104,23 +118,31 @@ impl Scene {
         let wf = w.map(|x| x as f32);
         let corner_uvs = mesh.uvs().map(|uvs| tri.map(|i| uvs[i]));
         let uv = corner_uvs.map(|c| barycentric_mix(c, wf));
-        let frame = model.tangents().map(|tangents| {
-            let local_n = mesh
-                .normals()
-                .map(|ns| barycentric_mix(tri.map(|i| ns[i]), wf))
-                .filter(|n| n.length_squared() > 0.0)
-                .unwrap_or_else(|| winding_normal(corners).normalize_or_zero().as_vec3());
-            let t4 =
-                interpolated_tangent(corners, corner_uvs, tri.map(|i| tangents[i]), local_n, wf);
-            TangentFrame::through(
-                &inst.world_from_local.matrix3,
-                &inst.normal_matrix,
-                inst.is_mirrored(),
-                local_n,
-                t4.truncate(),
-                t4.w,
-            )
-        });
+        let frame = model.tangents().map(
+            #[inline(always)]
+            |tangents| {
+                let local_n = mesh
+                    .normals()
+                    .map(|ns| barycentric_mix(tri.map(|i| ns[i]), wf))
+                    .filter(|n| n.length_squared() > 0.0)
+                    .unwrap_or_else(|| winding_normal(corners).normalize_or_zero().as_vec3());
+                let t4 = interpolated_tangent(
+                    corners,
+                    corner_uvs,
+                    tri.map(|i| tangents[i]),
+                    local_n,
+                    wf,
+                );
+                TangentFrame::through(
+                    &inst.world_from_local.matrix3,
+                    &inst.normal_matrix,
+                    inst.is_mirrored(),
+                    local_n,
+                    t4.truncate(),
+                    t4.w,
+                )
+            },
+        );
         Hit {
             ray_hit,
             point: inst.world_from_local.transform_point3(local_point),
@@ -133,6 +155,7 @@ impl Scene {
 
 /// `cross(c1 − c0, c2 − c0)` in f64: the (unnormalised) normal of a
 /// triangle's winding, in the corners' space.
+#[inline(always)]
 fn winding_normal(corners: [Vec3; 3]) -> DVec3 {
     (corners[1] - corners[0])
         .as_dvec3()

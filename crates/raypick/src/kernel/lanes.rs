@@ -1,7 +1,7 @@
 //! The lane types the packet triangle kernels run on: glam's [`Vec4`] (four
-//! triangles, SSE) and, in builds with AVX, `F32x8` (eight triangles, two
-//! packets at once). Both give every lane the same IEEE operation, so a
-//! kernel written once over [`Lanes`] gives the same bits at either width.
+//! triangles, SSE) and, on x86-64, `F32x8` (eight triangles, two packets at
+//! once, AVX). Both give every lane the same IEEE operation, so a kernel
+//! written once over [`Lanes`] gives the same bits at either width.
 
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
 
@@ -83,13 +83,15 @@ impl Lanes for Vec4 {
     }
 }
 
-#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+#[cfg(target_arch = "x86_64")]
 pub(crate) use avx::F32x8;
 
-/// Eight lanes in one AVX register. Compiled only when the build enables
-/// AVX (this workspace does, `.cargo/config.toml`), so every function here
-/// may use AVX instructions and the intrinsics inline wherever it is used.
-#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+/// Eight lanes in one AVX register. Used only by code generic over
+/// [`Isa`](crate::isa::Isa) in its AVX2 instance (which runs only on a CPU
+/// with AVX2), and by tests on such a CPU: that is what makes the
+/// intrinsics below safe. Every function is `#[inline(always)]`, so that in
+/// the AVX2 instance the intrinsics inline into AVX2 code.
+#[cfg(target_arch = "x86_64")]
 mod avx {
     use std::arch::x86_64::*;
     use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
@@ -111,8 +113,8 @@ mod avx {
         /// `lo` in lanes 0–3, `hi` in lanes 4–7.
         #[inline(always)]
         pub(crate) fn from_halves(lo: Vec4, hi: Vec4) -> Self {
-            // SAFETY (here and below): this module is compiled only with
-            // AVX enabled for the whole build.
+            // SAFETY (here and below): only reached on a CPU with AVX (see
+            // the module docs).
             Self(unsafe { _mm256_set_m128(hi.into(), lo.into()) })
         }
 
@@ -214,7 +216,7 @@ mod avx {
     }
 }
 
-#[cfg(all(test, target_arch = "x86_64", target_feature = "avx"))]
+#[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
     use super::avx::Mask8;
     use super::*;
@@ -226,6 +228,10 @@ mod tests {
     /// the half order and the lane access.
     #[test]
     fn eight_lanes_equal_two_vec4s_lane_by_lane_including_nan() {
+        // Only a CPU with AVX2 runs eight lanes.
+        if !crate::isa::cpu_has_avx2() {
+            return;
+        }
         let values = [
             0.0,
             -0.0,

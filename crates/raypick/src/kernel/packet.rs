@@ -5,7 +5,7 @@
 
 use glam::{Vec3, Vec3A, Vec4};
 
-#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+#[cfg(target_arch = "x86_64")]
 use super::lanes::F32x8;
 use super::lanes::Lanes;
 use super::watertight::{edge_functions_f64, shear_of};
@@ -75,7 +75,7 @@ impl Packed for TrianglePacket {
     }
 }
 
-#[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+#[cfg(target_arch = "x86_64")]
 impl Packed for [TrianglePacket; 2] {
     type Lanes = F32x8;
     #[inline(always)]
@@ -240,6 +240,22 @@ impl ShearedLanes {
     }
 }
 
+/// Corner `k` of the packet's triangles read at the permuted axes `kx, ky,
+/// kz` and sheared into the ray's space, as [`watertight`] does.
+#[inline(always)]
+fn sheared<P: Packed>(
+    packet: &P,
+    k: usize,
+    [kx, ky, kz]: [usize; 3],
+    origin: &[P::Lanes; 3],
+    shear: &[P::Lanes; 3],
+) -> [P::Lanes; 3] {
+    let x = packet.corner(k, kx) - origin[0];
+    let y = packet.corner(k, ky) - origin[1];
+    let z = packet.corner(k, kz) - origin[2];
+    [x + shear[0] * z, y + shear[1] * z, shear[2] * z]
+}
+
 /// [`watertight`] on a packet's triangles at once: lane by lane the same
 /// operations in the same order (the shear's multiplications by 1 and
 /// additions of 0 are exact, so they are left out), hence the same verdicts
@@ -254,19 +270,16 @@ pub(crate) fn watertight_packet<P: Packed>(
     t_min: f32,
     t_max: f32,
 ) -> PacketHits<P::Lanes> {
-    let [kx, ky, kz] = ray.axes;
     let origin = repeat::<P::Lanes>(&ray.origin);
     let shear = repeat::<P::Lanes>(&ray.shear);
-    // The corner read from the packet at the permuted axes.
-    let sheared = |k: usize| {
-        let x = packet.corner(k, kx) - origin[0];
-        let y = packet.corner(k, ky) - origin[1];
-        let z = packet.corner(k, kz) - origin[2];
-        [x + shear[0] * z, y + shear[1] * z, shear[2] * z]
-    };
-    // Three calls, not `map`: array `map` is not inlined here (callgrind: a
-    // third of the kernel's instructions).
-    let [a, b, c] = [sheared(0), sheared(1), sheared(2)];
+    // Three calls, not `map` (array `map` is not inlined here, callgrind: a
+    // third of the kernel's instructions), and a function, not a closure
+    // (see `crate::isa`).
+    let [a, b, c] = [
+        sheared(packet, 0, ray.axes, &origin, &shear),
+        sheared(packet, 1, ray.axes, &origin, &shear),
+        sheared(packet, 2, ray.axes, &origin, &shear),
+    ];
     let mut u = c[0] * b[1] - c[1] * b[0];
     let mut v = a[0] * c[1] - a[1] * c[0];
     let mut w = b[0] * a[1] - b[1] * a[0];
@@ -275,8 +288,11 @@ pub(crate) fn watertight_packet<P: Packed>(
     while exact_zero != 0 {
         let lane = exact_zero.trailing_zeros() as usize;
         exact_zero &= exact_zero - 1;
-        let xy = |p: [P::Lanes; 3]| [p[0].lane(lane), p[1].lane(lane)];
-        let [ul, vl, wl] = edge_functions_f64(xy(a), xy(b), xy(c));
+        let [ul, vl, wl] = edge_functions_f64(
+            [a[0].lane(lane), a[1].lane(lane)],
+            [b[0].lane(lane), b[1].lane(lane)],
+            [c[0].lane(lane), c[1].lane(lane)],
+        );
         u.set_lane(lane, ul);
         v.set_lane(lane, vl);
         w.set_lane(lane, wl);

@@ -240,8 +240,9 @@ fn packet_kernels_equal_the_scalar_kernels_lane_by_lane() {
         let ray_lanes = RayLanes::new(o, d);
         let wt4 = watertight_packet(&lanes, &packet, t_min, t_max);
         let mt4 = moller_trumbore_packet(&ray_lanes, &packet, t_min, t_max);
-        #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
-        let (pair, wt8, mt8) = {
+        // Eight lanes run only on a CPU with AVX2.
+        #[cfg(target_arch = "x86_64")]
+        let eight = crate::isa::cpu_has_avx2().then(|| {
             // The second packet: the same triangles in the opposite lane
             // order, so that each is tested in both halves of the eight
             // lanes.
@@ -252,7 +253,7 @@ fn packet_kernels_equal_the_scalar_kernels_lane_by_lane() {
             let wt8 = watertight_packet(&lanes, &pair, t_min, t_max);
             let mt8 = moller_trumbore_packet(&ray_lanes, &pair, t_min, t_max);
             (pair, wt8, mt8)
-        };
+        });
         for (lane, tri) in tris.iter().enumerate() {
             assert_eq!(packet.triangle(lane), *tri);
             assert_eq!(packet.id(lane), lane as u32);
@@ -271,8 +272,11 @@ fn packet_kernels_equal_the_scalar_kernels_lane_by_lane() {
                 assert_eq!(scalar, packed_hit, "case {case} lane {lane}");
                 hits += scalar.is_some() as usize;
             }
-            #[cfg(all(target_arch = "x86_64", target_feature = "avx"))]
+            #[cfg(target_arch = "x86_64")]
             for (lane8, id) in [(lane, lane), (7 - lane, 13 - lane)] {
+                let Some((pair, wt8, mt8)) = eight else {
+                    break;
+                };
                 assert_eq!(pair.triangle(lane8), *tri);
                 assert_eq!(pair.id(lane8), id as u32);
                 for (scalar, packed) in [

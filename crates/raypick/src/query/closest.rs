@@ -6,6 +6,7 @@ use glam::Vec3;
 
 use super::{Ray, RayCastSettings};
 use crate::hit::{Hit, RayHit};
+use crate::isa::{self, Isa, PerIsa};
 use crate::model::ModelHit;
 use crate::scene::Scene;
 
@@ -14,9 +15,11 @@ impl Scene {
     /// smaller (instance, triangle). The bare query
     /// ([`Scene::cast_ray_bare`]) completed by [`Scene::complete_hit`]'s code.
     pub fn cast_ray(&self, ray: &Ray, settings: &RayCastSettings) -> Option<Hit> {
-        let (ray_hit, corners) = self.closest(ray, settings, true)?;
-        let inst = self.instance(ray_hit.instance)?;
-        Some(self.record(inst, ray_hit, corners))
+        isa::dispatch(Closest::<true> {
+            scene: self,
+            ray,
+            settings,
+        })
     }
 
     /// The closest hit as [`Scene::cast_ray`] finds it, without building
@@ -25,8 +28,11 @@ impl Scene {
     /// Embree's `rtcIntersect1`. [`Scene::complete_hit`] turns it into the
     /// same [`Hit`] that `cast_ray` returns.
     pub fn cast_ray_bare(&self, ray: &Ray, settings: &RayCastSettings) -> Option<RayHit> {
-        self.closest(ray, settings, false)
-            .map(|(ray_hit, _)| ray_hit)
+        isa::dispatch(Closest::<false> {
+            scene: self,
+            ray,
+            settings,
+        })
     }
 
     /// The closest hit of every ray, in order: a batch (marquee selection,
@@ -50,35 +56,70 @@ impl Scene {
     /// packet, for the record). Equal `t` is broken by the smaller (instance,
     /// triangle). With `for_record`, each hit that becomes the best starts
     /// loading what its record will read (`Model::prefetch_record`).
-    fn closest(
+    #[inline(always)]
+    fn closest<I: Isa>(
         &self,
         ray: &Ray,
         settings: &RayCastSettings,
         for_record: bool,
     ) -> Option<(RayHit, [Vec3; 3])> {
         let mut best: Option<(u32, ModelHit)> = None;
-        let _ = self.for_each_hit(ray, settings, |index, mh, t_max| {
-            let better = match &best {
-                None => true,
-                Some((bi, b)) => {
-                    mh.hit.t < b.hit.t
-                        || (mh.hit.t == b.hit.t && (index, mh.triangle) < (*bi, b.triangle))
+        let _ = self.for_each_hit::<I>(
+            ray,
+            settings,
+            #[inline(always)]
+            |index, mh, t_max| {
+                let better = match &best {
+                    None => true,
+                    Some((bi, b)) => {
+                        mh.hit.t < b.hit.t
+                            || (mh.hit.t == b.hit.t && (index, mh.triangle) < (*bi, b.triangle))
+                    }
+                };
+                if better {
+                    if for_record {
+                        let model = self.hit_instance(index).model;
+                        self.models[model.0 as usize].prefetch_record(mh.triangle);
+                    }
+                    best = Some((index, mh));
+                    *t_max = mh.hit.t;
                 }
-            };
-            if better {
-                if for_record {
-                    let model = self.hit_instance(index).model;
-                    self.models[model.0 as usize].prefetch_record(mh.triangle);
-                }
-                best = Some((index, mh));
-                *t_max = mh.hit.t;
-            }
-            ControlFlow::Continue(())
-        });
+                ControlFlow::Continue(())
+            },
+        );
         let (index, mh) = best?;
         Some((
             self.ray_hit(index, self.hit_instance(index), &mh),
             mh.corners,
         ))
+    }
+}
+
+/// The closest-hit query, with (`RECORD`) or without the surface record,
+/// compiled once per instruction set.
+#[derive(Clone, Copy)]
+pub(super) struct Closest<'a, const RECORD: bool> {
+    pub(super) scene: &'a Scene,
+    pub(super) ray: &'a Ray,
+    pub(super) settings: &'a RayCastSettings<'a>,
+}
+
+impl PerIsa for Closest<'_, true> {
+    type Output = Option<Hit>;
+    #[inline(always)]
+    fn run<I: Isa>(self) -> Option<Hit> {
+        let scene = self.scene;
+        let (ray_hit, corners) = scene.closest::<I>(self.ray, self.settings, true)?;
+        let inst = scene.instance(ray_hit.instance)?;
+        Some(scene.record(inst, ray_hit, corners))
+    }
+}
+
+impl PerIsa for Closest<'_, false> {
+    type Output = Option<RayHit>;
+    #[inline(always)]
+    fn run<I: Isa>(self) -> Option<RayHit> {
+        let closest = self.scene.closest::<I>(self.ray, self.settings, false);
+        closest.map(|(ray_hit, _)| ray_hit)
     }
 }

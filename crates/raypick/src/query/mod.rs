@@ -5,9 +5,12 @@
 mod all;
 mod any;
 mod closest;
+#[cfg(all(test, target_arch = "x86_64"))]
+mod isa_tests;
 mod ray;
 mod settings;
 mod traverse;
 
+pub use crate::isa::InstructionSet;
 pub use ray::Ray;
 pub use settings::{Backfaces, InstanceFilter, Kernel, RayCastSettings};

@@ -8,6 +8,7 @@ use glam::Vec3A;
 
 use super::{Backfaces, Kernel, Ray, RayCastSettings};
 use crate::bvh::BoxRay;
+use crate::isa::Isa;
 use crate::kernel::{RayLanes, ShearedLanes};
 use crate::model::{LocalRay, ModelHit};
 use crate::scene::{Instance, InstanceId, Scene};
@@ -24,8 +25,11 @@ impl Scene {
     /// The traversal core every query shares: top-level BVH nearest first,
     /// per instance the world bounding-sphere reject, the ray into model
     /// space, the model BVH and the kernel. `visit` sees each accepted hit
-    /// (instance index, model hit) and may shrink `t_max` or break.
-    pub(super) fn for_each_hit(
+    /// (instance index, model hit) and may shrink `t_max` or break. In
+    /// instruction set `I`: inlined into the query's own instance, as is
+    /// everything it calls on the way (closures included).
+    #[inline(always)]
+    pub(super) fn for_each_hit<I: Isa>(
         &self,
         ray: &Ray,
         settings: &RayCastSettings,
@@ -39,11 +43,13 @@ impl Scene {
         let origin = Vec3A::from(ray.origin);
         let direction = Vec3A::from(ray.direction);
         let world_box_ray = BoxRay::new(origin, direction);
-        top.wide.traverse(
+        top.wide.traverse_in::<I>(
             &world_box_ray,
             t_min,
             &mut t_max,
+            #[inline(always)]
             |_| {},
+            #[inline(always)]
             |first, count, t_max| {
                 for &index in top.members(first, count) {
                     let Some(inst) = &self.instances[index as usize] else {
@@ -58,13 +64,14 @@ impl Scene {
                     {
                         continue;
                     }
-                    self.instance_hits(
+                    self.instance_hits::<I>(
                         inst,
                         origin,
                         direction,
                         settings,
                         t_min,
                         t_max,
+                        #[inline(always)]
                         |mh, t_max| visit(index, mh, t_max),
                     )?;
                 }
@@ -78,7 +85,7 @@ impl Scene {
     /// `L⁻¹·d` (never re-normalised, so `t` is shared), then the model BVH.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn instance_hits(
+    fn instance_hits<I: Isa>(
         &self,
         inst: &Instance,
         origin: Vec3A,
@@ -103,11 +110,18 @@ impl Scene {
         let cull = settings.backfaces == Backfaces::Cull;
         let mirrored = inst.is_mirrored();
         let model = &self.models[inst.model.0 as usize];
-        model.for_each_hit(&local, &box_ray, t_min, t_max, |mh, t_max| {
-            if cull && mh.hit.front_face == mirrored {
-                return ControlFlow::Continue(());
-            }
-            visit(mh, t_max)
-        })
+        model.for_each_hit::<I>(
+            &local,
+            &box_ray,
+            t_min,
+            t_max,
+            #[inline(always)]
+            |mh, t_max| {
+                if cull && mh.hit.front_face == mirrored {
+                    return ControlFlow::Continue(());
+                }
+                visit(mh, t_max)
+            },
+        )
     }
 }

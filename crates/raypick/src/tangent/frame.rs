@@ -16,6 +16,7 @@ use super::{gram_schmidt, sign_or, unit};
 ///   or within 0.057° of the normal, `t` is the first vector of
 ///   `n.any_orthonormal_pair()`.
 /// - `w = -1` when `handedness < 0`, else `+1` (NaN and `±0` give `+1`).
+#[inline(always)]
 pub fn orthonormal_frame(normal: Vec3, tangent: Vec3, handedness: f32) -> (Vec3, Vec3, Vec3) {
     let n = unit(normal.into()).unwrap_or(Vec3A::Z);
     let t = gram_schmidt(n, tangent.into()).unwrap_or_else(|| n.any_orthonormal_pair().0);
@@ -34,6 +35,7 @@ pub fn orthonormal_frame(normal: Vec3, tangent: Vec3, handedness: f32) -> (Vec3,
 /// own UV orientation against `normal` are used: exact for the flat triangle
 /// and always of the right handedness. Without UVs, or for a triangle of zero
 /// UV area, the interpolation stands.
+#[inline(always)]
 pub fn interpolated_tangent(
     p: [Vec3; 3],
     uv: Option<[Vec2; 3]>,
@@ -52,6 +54,7 @@ pub fn interpolated_tangent(
 
 /// `a₀·w₀ + a₁·w₁ + a₂·w₂` in f32: a vertex attribute at barycentric
 /// `weights` of a triangle.
+#[inline(always)]
 pub(crate) fn barycentric_mix<T>(a: [T; 3], weights: [f32; 3]) -> T
 where
     T: Copy + std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T>,

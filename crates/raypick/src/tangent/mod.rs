@@ -256,6 +256,7 @@ fn fit_len<T: Copy>(data: &[T], len: usize, fill: T) -> Cow<'_, [T]> {
 /// non-finite input. In `Vec3A` (one SIMD division instead of three scalar
 /// ones; the same correctly rounded operations, so the same bits as in
 /// `Vec3`), like [`gram_schmidt`].
+#[inline(always)]
 fn unit(v: Vec3A) -> Option<Vec3A> {
     // Where `|v|²` can neither overflow nor lose bits to underflow, divide
     // by `|v|` directly; else scale by the largest component first.
@@ -290,6 +291,7 @@ fn robust_length(v: Vec3) -> f32 {
 /// common case. Otherwise the tangent is normalised first and projected
 /// twice ("twice is enough"), so `|n·t|` ends at rounding level even when
 /// the first projection cancelled most of the vector.
+#[inline(always)]
 fn gram_schmidt(n: Vec3A, tangent: Vec3A) -> Option<Vec3A> {
     let l2 = tangent.length_squared();
     if (1e-30..=1e30).contains(&l2) {
@@ -312,6 +314,7 @@ fn gram_schmidt(n: Vec3A, tangent: Vec3A) -> Option<Vec3A> {
 }
 
 /// `+1.0` or `-1.0`: the sign of `x`, with `fallback` when `x` is zero or NaN.
+#[inline(always)]
 fn sign_or(x: f32, fallback: f32) -> f32 {
     if x > 0.0 {
         1.0
