@@ -29,6 +29,13 @@ pub(crate) trait Isa: Copy + 'static {
     /// Eight lanes at a time: the node test in 256-bit registers and a
     /// leaf's triangle packets two at a time.
     const WIDE: bool;
+
+    /// Runs `f` in this instruction set as a call of its own, never
+    /// inlined: for an inner loop (a leaf, an instance's model walk) that
+    /// should have the registers to itself rather than share them with the
+    /// loop around it, whose state is then saved once per call instead of
+    /// spilled inside the inner loop.
+    fn call<F: PerIsa>(f: F) -> F::Output;
 }
 
 /// The target's baseline (SSE2 on x86-64): four lanes.
@@ -37,6 +44,15 @@ pub(crate) struct Baseline;
 
 impl Isa for Baseline {
     const WIDE: bool = false;
+    #[inline(always)]
+    fn call<F: PerIsa>(f: F) -> F::Output {
+        run_baseline_apart(f)
+    }
+}
+
+#[inline(never)]
+fn run_baseline_apart<F: PerIsa>(f: F) -> F::Output {
+    f.run::<Baseline>()
 }
 
 /// AVX2, without FMA. Code generic over [`Isa`] is instantiated with it only
@@ -49,6 +65,23 @@ pub(crate) struct Avx2;
 #[cfg(target_arch = "x86_64")]
 impl Isa for Avx2 {
     const WIDE: bool = true;
+    #[inline(always)]
+    fn call<F: PerIsa>(f: F) -> F::Output {
+        // SAFETY: `Avx2` code runs only on a CPU with AVX2 (see the type).
+        unsafe { run_avx2_apart(f) }
+    }
+}
+
+/// [`run_avx2`], never inlined (for [`Isa::call`]).
+///
+/// # Safety
+///
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+unsafe fn run_avx2_apart<F: PerIsa>(f: F) -> F::Output {
+    f.run::<Avx2>()
 }
 
 /// A computation compiled once per instruction set. `run` must be

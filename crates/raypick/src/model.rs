@@ -9,7 +9,7 @@ use obvhs::triangle::Triangle;
 
 use crate::bounds::{Aabb, BoundingSphere};
 use crate::bvh::{self, BoxRay, Bvh8, BvhPreset};
-use crate::isa::Isa;
+use crate::isa::{Isa, PerIsa};
 use crate::kernel::{
     self, Packed, PacketHits, RayLanes, ShearedLanes, TriangleHit, TrianglePacket,
 };
@@ -263,7 +263,8 @@ impl Model {
 
     /// Visits every triangle the local ray meets in `[t_min, t_max]`, leaves
     /// nearest first; `visit` may shrink `t_max` or break. In instruction
-    /// set `I` (inlined into its caller, as everything below).
+    /// set `I` (inlined into its caller, as everything below, except each
+    /// leaf's test, a call of its own).
     #[inline(always)]
     pub(crate) fn for_each_hit<I: Isa>(
         &self,
@@ -285,32 +286,68 @@ impl Model {
             |first| bvh::prefetch(packets.as_ptr().wrapping_add(first as usize / 4), 4),
             #[inline(always)]
             |first, count, t_max| {
-                let (first, end) = (first as usize, (first + count) as usize);
-                let first_packet = first / 4;
-                let last = end.div_ceil(4);
-                // In AVX2, the leaf's packets two at a time (eight lanes),
-                // then the one left over.
-                #[cfg(target_arch = "x86_64")]
-                let first_packet = {
-                    let mut packet = first_packet;
-                    while I::WIDE && packet + 2 <= last {
-                        let pair: &[TrianglePacket; 2] =
-                            packets[packet..packet + 2].try_into().expect("two packets");
-                        let base = 4 * packet;
-                        let hits = ray.hits(pair, t_min, *t_max);
-                        visit_hits(pair, hits, in_leaf(first, end, base, 8), t_max, &mut visit)?;
-                        packet += 2;
-                    }
-                    packet
-                };
-                for (i, one) in packets[first_packet..last].iter().enumerate() {
-                    let base = 4 * (first_packet + i);
-                    let hits = ray.hits(one, t_min, *t_max);
-                    visit_hits(one, hits, in_leaf(first, end, base, 4), t_max, &mut visit)?;
-                }
-                ControlFlow::Continue(())
+                I::call(Leaf {
+                    packets,
+                    ray,
+                    slots: first as usize..(first + count) as usize,
+                    t_min,
+                    t_max,
+                    visit: &mut visit,
+                })
             },
         )
+    }
+}
+
+/// A leaf's test: its packets against the local ray, each hit visited.
+/// A call of its own ([`Isa::call`]), so that the packet kernels have the
+/// registers to themselves rather than share them with the walk.
+struct Leaf<'a, V> {
+    packets: &'a [TrianglePacket],
+    ray: &'a LocalRay,
+    /// The leaf's slots.
+    slots: std::ops::Range<usize>,
+    t_min: f32,
+    t_max: &'a mut f32,
+    visit: &'a mut V,
+}
+
+impl<V: FnMut(ModelHit, &mut f32) -> ControlFlow<()>> PerIsa for Leaf<'_, V> {
+    type Output = ControlFlow<()>;
+    #[inline(always)]
+    fn run<I: Isa>(self) -> ControlFlow<()> {
+        let Leaf {
+            packets,
+            ray,
+            slots,
+            t_min,
+            t_max,
+            visit,
+        } = self;
+        let (first, end) = (slots.start, slots.end);
+        let first_packet = first / 4;
+        let last = end.div_ceil(4);
+        // In AVX2, the leaf's packets two at a time (eight lanes), then the
+        // one left over.
+        #[cfg(target_arch = "x86_64")]
+        let first_packet = {
+            let mut packet = first_packet;
+            while I::WIDE && packet + 2 <= last {
+                let pair: &[TrianglePacket; 2] =
+                    packets[packet..packet + 2].try_into().expect("two packets");
+                let base = 4 * packet;
+                let hits = ray.hits(pair, t_min, *t_max);
+                visit_hits(pair, hits, in_leaf(first, end, base, 8), t_max, visit)?;
+                packet += 2;
+            }
+            packet
+        };
+        for (i, one) in packets[first_packet..last].iter().enumerate() {
+            let base = 4 * (first_packet + i);
+            let hits = ray.hits(one, t_min, *t_max);
+            visit_hits(one, hits, in_leaf(first, end, base, 4), t_max, visit)?;
+        }
+        ControlFlow::Continue(())
     }
 }
 

@@ -8,7 +8,7 @@ use glam::Vec3A;
 
 use super::{Backfaces, Kernel, Ray, RayCastSettings};
 use crate::bvh::BoxRay;
-use crate::isa::Isa;
+use crate::isa::{Isa, PerIsa};
 use crate::kernel::{RayLanes, ShearedLanes};
 use crate::model::{LocalRay, ModelHit};
 use crate::scene::{Instance, InstanceId, Scene};
@@ -27,7 +27,8 @@ impl Scene {
     /// space, the model BVH and the kernel. `visit` sees each accepted hit
     /// (instance index, model hit) and may shrink `t_max` or break. In
     /// instruction set `I`: inlined into the query's own instance, as is
-    /// everything it calls on the way (closures included).
+    /// everything it calls on the way (closures included), except each top
+    /// leaf and each model leaf, calls of their own ([`Isa::call`]).
     #[inline(always)]
     pub(super) fn for_each_hit<I: Isa>(
         &self,
@@ -51,33 +52,59 @@ impl Scene {
             |_| {},
             #[inline(always)]
             |first, count, t_max| {
-                for &index in top.members(first, count) {
-                    let Some(inst) = &self.instances[index as usize] else {
-                        continue;
-                    };
-                    if !settings.accepts(InstanceId(index), inst.mask) {
-                        continue;
-                    }
-                    if !inst
-                        .world_sphere
-                        .intersects_ray(origin, direction, t_min, *t_max)
-                    {
-                        continue;
-                    }
-                    self.instance_hits::<I>(
-                        inst,
-                        origin,
-                        direction,
-                        settings,
-                        t_min,
-                        t_max,
-                        #[inline(always)]
-                        |mh, t_max| visit(index, mh, t_max),
-                    )?;
-                }
-                ControlFlow::Continue(())
+                I::call(TopLeaf {
+                    scene: self,
+                    members: top.members(first, count),
+                    origin,
+                    direction,
+                    settings,
+                    t_min,
+                    t_max,
+                    visit: &mut visit,
+                })
             },
         )
+    }
+
+    /// A leaf of the top level: per instance the filter, the world sphere
+    /// reject and [`Scene::instance_hits`].
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn top_leaf<I: Isa>(
+        &self,
+        members: &[u32],
+        origin: Vec3A,
+        direction: Vec3A,
+        settings: &RayCastSettings,
+        t_min: f32,
+        t_max: &mut f32,
+        visit: &mut impl FnMut(u32, ModelHit, &mut f32) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        for &index in members {
+            let Some(inst) = &self.instances[index as usize] else {
+                continue;
+            };
+            if !settings.accepts(InstanceId(index), inst.mask) {
+                continue;
+            }
+            if !inst
+                .world_sphere
+                .intersects_ray(origin, direction, t_min, *t_max)
+            {
+                continue;
+            }
+            self.instance_hits::<I>(
+                inst,
+                origin,
+                direction,
+                settings,
+                t_min,
+                t_max,
+                #[inline(always)]
+                |mh, t_max| visit(index, mh, t_max),
+            )?;
+        }
+        ControlFlow::Continue(())
     }
 
     /// One instance: the ray into model space as `L⁻¹·(o − T)` (subtract
@@ -122,6 +149,37 @@ impl Scene {
                 }
                 visit(mh, t_max)
             },
+        )
+    }
+}
+
+/// [`Scene::top_leaf`]'s arguments: a call of its own ([`Isa::call`]), so
+/// that the instance's model walk does not share its registers with the
+/// top level's walk.
+struct TopLeaf<'a, V> {
+    scene: &'a Scene,
+    members: &'a [u32],
+    origin: Vec3A,
+    direction: Vec3A,
+    settings: &'a RayCastSettings<'a>,
+    t_min: f32,
+    t_max: &'a mut f32,
+    visit: &'a mut V,
+}
+
+impl<V: FnMut(u32, ModelHit, &mut f32) -> ControlFlow<()>> PerIsa for TopLeaf<'_, V> {
+    type Output = ControlFlow<()>;
+    #[inline(always)]
+    fn run<I: Isa>(self) -> ControlFlow<()> {
+        let l = self;
+        l.scene.top_leaf::<I>(
+            l.members,
+            l.origin,
+            l.direction,
+            l.settings,
+            l.t_min,
+            l.t_max,
+            l.visit,
         )
     }
 }
