@@ -8,6 +8,7 @@ use glam::Vec3A;
 
 use super::{Backfaces, Kernel, Ray, RayCastSettings};
 use crate::bvh::BoxRay;
+use crate::isa::{Isa, PerIsa};
 use crate::kernel::{RayLanes, ShearedLanes};
 use crate::model::{LocalRay, ModelHit};
 use crate::scene::{Instance, InstanceId, Scene};
@@ -24,8 +25,12 @@ impl Scene {
     /// The traversal core every query shares: top-level BVH nearest first,
     /// per instance the world bounding-sphere reject, the ray into model
     /// space, the model BVH and the kernel. `visit` sees each accepted hit
-    /// (instance index, model hit) and may shrink `t_max` or break.
-    pub(super) fn for_each_hit(
+    /// (instance index, model hit) and may shrink `t_max` or break. In
+    /// instruction set `I`: inlined into the query's own instance, as is
+    /// everything it calls on the way (closures included), except each top
+    /// leaf and each model leaf, calls of their own ([`Isa::call`]).
+    #[inline(always)]
+    pub(super) fn for_each_hit<I: Isa>(
         &self,
         ray: &Ray,
         settings: &RayCastSettings,
@@ -39,38 +44,67 @@ impl Scene {
         let origin = Vec3A::from(ray.origin);
         let direction = Vec3A::from(ray.direction);
         let world_box_ray = BoxRay::new(origin, direction);
-        top.wide.traverse(
+        top.wide.traverse_in::<I>(
             &world_box_ray,
             t_min,
             &mut t_max,
+            #[inline(always)]
             |_| {},
+            #[inline(always)]
             |first, count, t_max| {
-                for &index in top.members(first, count) {
-                    let Some(inst) = &self.instances[index as usize] else {
-                        continue;
-                    };
-                    if !settings.accepts(InstanceId(index), inst.mask) {
-                        continue;
-                    }
-                    if !inst
-                        .world_sphere
-                        .intersects_ray(origin, direction, t_min, *t_max)
-                    {
-                        continue;
-                    }
-                    self.instance_hits(
-                        inst,
-                        origin,
-                        direction,
-                        settings,
-                        t_min,
-                        t_max,
-                        |mh, t_max| visit(index, mh, t_max),
-                    )?;
-                }
-                ControlFlow::Continue(())
+                I::call(TopLeaf {
+                    scene: self,
+                    members: top.members(first, count),
+                    origin,
+                    direction,
+                    settings,
+                    t_min,
+                    t_max,
+                    visit: &mut visit,
+                })
             },
         )
+    }
+
+    /// A leaf of the top level: per instance the filter, the world sphere
+    /// reject and [`Scene::instance_hits`].
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn top_leaf<I: Isa>(
+        &self,
+        members: &[u32],
+        origin: Vec3A,
+        direction: Vec3A,
+        settings: &RayCastSettings,
+        t_min: f32,
+        t_max: &mut f32,
+        visit: &mut impl FnMut(u32, ModelHit, &mut f32) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        for &index in members {
+            let Some(inst) = &self.instances[index as usize] else {
+                continue;
+            };
+            if !settings.accepts(InstanceId(index), inst.mask) {
+                continue;
+            }
+            if !inst
+                .world_sphere
+                .intersects_ray(origin, direction, t_min, *t_max)
+            {
+                continue;
+            }
+            self.instance_hits::<I>(
+                inst,
+                origin,
+                direction,
+                settings,
+                t_min,
+                t_max,
+                #[inline(always)]
+                |mh, t_max| visit(index, mh, t_max),
+            )?;
+        }
+        ControlFlow::Continue(())
     }
 
     /// One instance: the ray into model space as `L⁻¹·(o − T)` (subtract
@@ -78,7 +112,7 @@ impl Scene {
     /// `L⁻¹·d` (never re-normalised, so `t` is shared), then the model BVH.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn instance_hits(
+    fn instance_hits<I: Isa>(
         &self,
         inst: &Instance,
         origin: Vec3A,
@@ -103,11 +137,49 @@ impl Scene {
         let cull = settings.backfaces == Backfaces::Cull;
         let mirrored = inst.is_mirrored();
         let model = &self.models[inst.model.0 as usize];
-        model.for_each_hit(&local, &box_ray, t_min, t_max, |mh, t_max| {
-            if cull && mh.hit.front_face == mirrored {
-                return ControlFlow::Continue(());
-            }
-            visit(mh, t_max)
-        })
+        model.for_each_hit::<I>(
+            &local,
+            &box_ray,
+            t_min,
+            t_max,
+            #[inline(always)]
+            |mh, t_max| {
+                if cull && mh.hit.front_face == mirrored {
+                    return ControlFlow::Continue(());
+                }
+                visit(mh, t_max)
+            },
+        )
+    }
+}
+
+/// [`Scene::top_leaf`]'s arguments: a call of its own ([`Isa::call`]), so
+/// that the instance's model walk does not share its registers with the
+/// top level's walk.
+struct TopLeaf<'a, V> {
+    scene: &'a Scene,
+    members: &'a [u32],
+    origin: Vec3A,
+    direction: Vec3A,
+    settings: &'a RayCastSettings<'a>,
+    t_min: f32,
+    t_max: &'a mut f32,
+    visit: &'a mut V,
+}
+
+impl<V: FnMut(u32, ModelHit, &mut f32) -> ControlFlow<()>> PerIsa for TopLeaf<'_, V> {
+    type Output = ControlFlow<()>;
+    #[inline(always)]
+    fn run<I: Isa>(self) -> ControlFlow<()> {
+        let l = self;
+        l.scene.top_leaf::<I>(
+            l.members,
+            l.origin,
+            l.direction,
+            l.settings,
+            l.t_min,
+            l.t_max,
+            l.visit,
+        )
     }
 }
