@@ -68,19 +68,19 @@ impl LocalRay {
 
 /// Prefetches the cache line of `data[index]`, if there is `data`.
 #[inline(always)]
-fn prefetch_element<T>(data: Option<&[T]>, index: usize) {
-    if let Some(data) = data {
-        // Prefetching never faults, so an index out of range costs nothing.
-        bvh::prefetch(data.as_ptr().wrapping_add(index), 1);
-    }
+fn prefetch_element<T>(data: Option<&[T]>, index: usize) -> usize {
+    let Some(data) = data else {
+        return 0;
+    };
+    // Prefetching never faults, so an index out of range costs nothing.
+    bvh::prefetch(data.as_ptr().wrapping_add(index), 1);
+    1
 }
 
 /// The most slots a small subtree may cover to become one leaf in the
-/// collapse ([`Bvh::collapse`]): three packets. Measured (bare picks,
-/// interleaved runs): 3–5 % faster on a 1e5-triangle model, 4–8 % on 1e6,
-/// unchanged on 1e3. Simulated L2 misses per bare pick at 1e5: 2.34
-/// without, 1.54 with 8, 1.20 with 12 and with 16 (which tests more
-/// triangles).
+/// collapse ([`Bvh::collapse`]): three packets. Testing a few more
+/// triangles costs less than visiting a node of two or three small leaves;
+/// 12 had the fewest simulated L2 misses per pick (ARCHITECTURE.md).
 ///
 /// [`Bvh::collapse`]: crate::bvh::Bvh::collapse
 const MERGED_LEAF_SLOTS: u32 = 12;
@@ -213,30 +213,29 @@ impl Model {
     /// reads ([`Scene::cast_ray`]'s world point, UV and frame): the
     /// triangle's index entry now, and each corner's normal, UV and tangent
     /// as prefetches, so that these loads overlap the rest of the traversal
-    /// instead of following it one after the other. Tangents not yet
+    /// instead of following it one after the other (a few per cent faster
+    /// full picks on large models, ARCHITECTURE.md). Tangents not yet
     /// generated are not generated here. An index out of range does nothing.
-    ///
-    /// Measured (full picks, blocks of picks alternating in one process):
-    /// 2–3 % faster on a 1e5-triangle model, 3–4 % on 1e6, within 1 % on
-    /// 1e3. The index entry alone (without the corners) gained too little
-    /// to tell from the noise.
+    /// Returns the number of attribute lines asked for (for the tests).
     ///
     /// [`Scene::cast_ray`]: crate::Scene::cast_ray
     #[inline(always)]
-    pub(crate) fn prefetch_record(&self, triangle: u32) {
+    pub(crate) fn prefetch_record(&self, triangle: u32) -> usize {
         let Some(corners) = self.mesh.triangles().get(triangle as usize) else {
-            return;
+            return 0;
         };
         let tangents = self
             .mesh
             .tangents()
             .or_else(|| self.generated_tangents.get()?.as_deref());
+        let mut lines = 0;
         for &vertex in corners {
             let vertex = vertex as usize;
-            prefetch_element(self.mesh.normals(), vertex);
-            prefetch_element(self.mesh.uvs(), vertex);
-            prefetch_element(tangents, vertex);
+            lines += prefetch_element(self.mesh.normals(), vertex);
+            lines += prefetch_element(self.mesh.uvs(), vertex);
+            lines += prefetch_element(tangents, vertex);
         }
+        lines
     }
 
     /// The shape of the model's BVH (depth, nodes, leaves).
@@ -481,16 +480,34 @@ mod tests {
     #[test]
     fn prefetching_a_record_takes_any_triangle_index_and_any_attributes() {
         // Guards `prefetch_record`'s look-ups: an index past the mesh (a
-        // removed or edited model's stale hit) returns, and a mesh without
-        // normals, UVs or tangents prefetches only what it has.
+        // removed or edited model's stale hit) asks for nothing, a mesh
+        // without normals, UVs or tangents asks for nothing, and generated
+        // tangents are asked for only once they exist (prefetching must not
+        // generate them).
         let bare =
             Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).expect("one triangle");
+        let bare = Model::new(bare);
         let full = teapot_mesh(4);
-        for model in [Model::new(bare), Model::new(full)] {
-            model.tangents();
-            for triangle in [0, 1, model.mesh.triangles().len() as u32, u32::MAX] {
-                model.prefetch_record(triangle);
+        let without_tangents = Mesh::new(full.positions().to_vec(), full.triangles().to_vec())
+            .and_then(|m| m.with_normals(full.normals().expect("normals").to_vec()))
+            .and_then(|m| m.with_uvs(full.uvs().expect("uvs").to_vec()))
+            .expect("the teapot without its tangents");
+        let generated = Model::new(without_tangents);
+        let full = Model::new(full);
+        let n = full.mesh.triangles().len() as u32;
+        for stale in [n, u32::MAX] {
+            for model in [&bare, &full, &generated] {
+                assert_eq!(model.prefetch_record(stale), 0, "triangle {stale}");
             }
         }
+        assert_eq!(bare.prefetch_record(0), 0, "no attributes");
+        // Three corners, each its normal, UV and tangent.
+        assert_eq!(full.prefetch_record(0), 9);
+        assert_eq!(full.prefetch_record(n - 1), 9);
+        // Normals and UVs only, until the tangents are generated.
+        assert_eq!(generated.prefetch_record(1), 6);
+        assert!(generated.generated_tangents.get().is_none());
+        generated.tangents();
+        assert_eq!(generated.prefetch_record(1), 9);
     }
 }
