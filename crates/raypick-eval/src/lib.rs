@@ -13,6 +13,7 @@ pub mod chart;
 pub mod crosscheck;
 #[cfg(feature = "embree")]
 pub mod embree;
+pub mod idbuffer;
 pub mod meshes;
 pub mod models;
 pub mod oracle;

@@ -48,6 +48,7 @@ mod bvh;
 mod camera;
 mod default_scene;
 pub mod hit;
+pub mod idbuffer;
 pub mod kernel;
 pub mod load;
 mod mesh;

@@ -260,6 +260,33 @@ impl Model {
         self.bvh.bytes() + size_of_val(self.packets.as_slice())
     }
 
+    /// Visits the mesh triangle of every leaf slot whose leaf box the local
+    /// ray enters within `[t_min, t_max]`, leaves nearest first, without
+    /// testing the triangles (the ID buffer's 1×1 pass draws them instead);
+    /// `visit` may shrink `t_max`. A triangle split across leaves (the
+    /// `Slow` presets) is visited once per leaf.
+    pub(crate) fn for_each_leaf_triangle(
+        &self,
+        box_ray: &BoxRay,
+        t_min: f32,
+        t_max: &mut f32,
+        mut visit: impl FnMut(u32, &mut f32),
+    ) {
+        let packets = &self.packets;
+        let _ = self.bvh.traverse(
+            box_ray,
+            t_min,
+            t_max,
+            |_| {},
+            |first, count, t_max| {
+                for slot in first as usize..(first + count) as usize {
+                    visit(packets[slot / 4].id(slot % 4), t_max);
+                }
+                ControlFlow::Continue(())
+            },
+        );
+    }
+
     /// Visits every triangle the local ray meets in `[t_min, t_max]`, leaves
     /// nearest first; `visit` may shrink `t_max` or break.
     #[inline(always)]

@@ -1,0 +1,407 @@
+//! The camera of one image as linear functions of a point: homogeneous
+//! pixel coordinates, a depth along the pixel's ray and a view depth for the
+//! near plane. What the rasteriser draws with, the same for every
+//! projection (the fov and height forms, and any `clip_from_view` matrix:
+//! OpenGL or DirectX depth ranges, finite, infinite or reverse-Z far planes),
+//! because it never uses clip `z`.
+
+use glam::{DAffine3, DMat3, DVec2, DVec3, DVec4, Vec3};
+
+use crate::camera::{Camera, Projection};
+use crate::query::Ray;
+use crate::scene::Instance;
+
+/// How a camera's rays run, in view space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Centre {
+    /// Every ray starts at this eye point (perspective).
+    Eye(DVec3),
+    /// Every ray runs along this unit direction (orthographic), the one of
+    /// its two senses that goes towards view `−z`.
+    Parallel(DVec3),
+}
+
+/// One vertex as the rasteriser sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Corner {
+    /// Homogeneous pixel coordinates `(x·w, y·w, w)`: the pixel is
+    /// `(x, y)` (origin at the image's top-left corner, `y` down) and
+    /// `w > 0` in front of the camera.
+    pub h: DVec3,
+    /// `(x, y)` when `w > 0`, else NaN.
+    pub pixel: DVec2,
+    /// Depth along the pixel's ray: on one pixel's ray, a nearer point has a
+    /// smaller depth. Linear in the point, so it interpolates with the
+    /// perspective-correct weights.
+    pub depth: f64,
+    /// View depth: distance in front of the eye (perspective) or of the
+    /// camera plane `z = 0` (orthographic), tested against the near plane.
+    pub forward: f64,
+}
+
+/// The five linear functions of a point `(p, 1)` that make a [`Corner`]:
+/// `x·w`, `y·w`, `w`, depth, view depth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Rows([DVec4; 5]);
+
+impl Rows {
+    /// The corner of point `p` (in the space these rows take).
+    #[inline]
+    pub fn corner(&self, p: DVec3) -> Corner {
+        let p = p.extend(1.0);
+        let [x, y, w, depth, forward] = self.0.map(|r| r.dot(p));
+        let pixel = if w > 0.0 {
+            DVec2::new(x / w, y / w)
+        } else {
+            DVec2::NAN
+        };
+        Corner {
+            h: DVec3::new(x, y, w),
+            pixel,
+            depth,
+            forward,
+        }
+    }
+
+    /// The corner of a model-space vertex.
+    #[inline]
+    pub fn local_corner(&self, p: Vec3) -> Corner {
+        self.corner(p.as_dvec3())
+    }
+
+    /// These rows composed with `affine` (which maps into their space).
+    fn after(&self, affine: &DAffine3) -> Self {
+        let m = affine.matrix3;
+        Self(self.0.map(|r| {
+            let xyz = r.truncate();
+            DVec4::new(
+                xyz.dot(m.x_axis),
+                xyz.dot(m.y_axis),
+                xyz.dot(m.z_axis),
+                xyz.dot(affine.translation) + r.w,
+            )
+        }))
+    }
+}
+
+/// The camera of a `width × height` image, for the rasteriser.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Screen {
+    /// View space to [`Corner`].
+    view: Rows,
+    centre: Centre,
+    /// The sign of `det[h0, h1, h2]` of a triangle whose front faces the
+    /// camera (its world winding's normal against the ray): +1 or −1.
+    front_sign: f64,
+    view_from_world: DAffine3,
+    world_from_view: DAffine3,
+}
+
+/// The null vector of the 3×4 matrix with rows `a`, `b`, `c`: the
+/// generalised cross product, `C_i = (−1)^i · det(minor without column i)`,
+/// so that `r · C = det[r; a; b; c]` is zero for each row.
+fn null_vector(a: DVec4, b: DVec4, c: DVec4) -> DVec4 {
+    let minor = |skip: usize| {
+        let pick = |r: DVec4| {
+            let v = r.to_array();
+            let mut out = [0.0; 3];
+            let mut k = 0;
+            for (i, x) in v.iter().enumerate() {
+                if i != skip {
+                    out[k] = *x;
+                    k += 1;
+                }
+            }
+            DVec3::from_array(out)
+        };
+        DMat3::from_cols(pick(a), pick(b), pick(c)).determinant()
+    };
+    DVec4::new(minor(0), -minor(1), minor(2), -minor(3))
+}
+
+/// `det[a, b, c]` as columns.
+pub(crate) fn det3(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    a.dot(cross(b, c))
+}
+
+/// `a × b` written out, so that `cross(b, a)` is exactly `−cross(a, b)`
+/// (each product commutes, and negating a difference is exact): the two
+/// triangles on a shared edge then get exactly opposite edge functions.
+#[inline]
+pub(crate) fn cross(a: DVec3, b: DVec3) -> DVec3 {
+    DVec3::new(
+        a.y * b.z - a.z * b.y,
+        a.z * b.x - a.x * b.z,
+        a.x * b.y - a.y * b.x,
+    )
+}
+
+impl Screen {
+    /// The camera's projection as homogeneous pixel rows of `(p_view, 1)`:
+    /// the clip rows `x`, `y`, `w` (the fov and height forms written as the
+    /// matrices `Camera::project` inverts; a matrix's rows 0, 1 and 3), then
+    /// the viewport, `x_px = (x/w + 1)·W/2`, `y_px = (1 − y/w)·H/2`. `None`
+    /// for a projection that maps to no image (all rows degenerate).
+    pub fn new(camera: &Camera, width: u32, height: u32) -> Option<Self> {
+        let (w, h) = (width.max(1) as f64, height.max(1) as f64);
+        let aspect = w / h;
+        let (rx, ry, rw) = match camera.projection() {
+            Projection::Perspective { fov_y } => {
+                let k = (fov_y as f64 * 0.5).tan();
+                (
+                    DVec4::new(1.0 / (k * aspect), 0.0, 0.0, 0.0),
+                    DVec4::new(0.0, 1.0 / k, 0.0, 0.0),
+                    DVec4::new(0.0, 0.0, -1.0, 0.0),
+                )
+            }
+            Projection::Orthographic { height } => {
+                let half = height as f64 * 0.5;
+                (
+                    DVec4::new(1.0 / (half * aspect), 0.0, 0.0, 0.0),
+                    DVec4::new(0.0, 1.0 / half, 0.0, 0.0),
+                    DVec4::W,
+                )
+            }
+            Projection::Matrix(m) => {
+                let m = m.as_dmat4();
+                (m.row(0), m.row(1), m.row(3))
+            }
+        };
+        let px = (rx + rw) * (0.5 * w);
+        let py = (rw - ry) * (0.5 * h);
+        let c = null_vector(px, py, rw);
+        let scale = c.truncate().length().max(c.w.abs());
+        if !(scale > 0.0 && scale.is_finite()) {
+            return None;
+        }
+        let c = c / scale;
+        let (centre, depth, forward) = if c.w.abs() > 1e-12 {
+            // Perspective: w vanishes at the eye and grows along every ray
+            // into the image, so w over |∇w| is the distance in front of
+            // the eye along the view axis: depth and view depth at once.
+            let norm = rw.truncate().length();
+            let depth = rw / norm;
+            (Centre::Eye(c.truncate() / c.w), depth, depth)
+        } else {
+            let mut dir = c.truncate().normalize();
+            if dir.z > 0.0 {
+                dir = -dir;
+            }
+            (
+                Centre::Parallel(dir),
+                dir.extend(0.0),
+                DVec4::new(0.0, 0.0, -1.0, 0.0),
+            )
+        };
+        let view = Rows([px, py, rw, depth, forward]);
+        let world_from_view = camera.world_from_view();
+        let mut screen = Self {
+            view,
+            centre,
+            front_sign: 1.0,
+            view_from_world: world_from_view.inverse(),
+            world_from_view,
+        };
+        screen.front_sign = screen.facing_sign()?;
+        Some(screen)
+    }
+
+    /// The sign of `det[h0, h1, h2]` for a small triangle in front of the
+    /// camera whose winding's normal points back along the rays: such a
+    /// triangle is a front face (`dot(direction, normal) < 0`). For a
+    /// perspective camera the determinant is a constant times
+    /// `det[(P0,1), (P1,1), (P2,1), (eye,1)]`, for an orthographic one a
+    /// constant times `normal · direction`, so its sign tells front from
+    /// back for every triangle alike.
+    fn facing_sign(&self) -> Option<f64> {
+        let (at, along) = match self.centre {
+            Centre::Eye(eye) => {
+                let axis = self.view.0[2].truncate().normalize();
+                (eye + axis, axis)
+            }
+            Centre::Parallel(dir) => (dir, dir),
+        };
+        let (mut u, mut v) = along.any_orthonormal_pair();
+        if cross(u, v).dot(along) > 0.0 {
+            std::mem::swap(&mut u, &mut v);
+        }
+        let [a, b, c] = [at, at + u * 0.25, at + v * 0.25].map(|p| self.view.corner(p).h);
+        let d = det3(a, b, c);
+        (d != 0.0 && d.is_finite()).then_some(d.signum())
+    }
+
+    /// The sign of `det[h0, h1, h2]` of a front face.
+    pub fn front_sign(&self) -> f64 {
+        self.front_sign
+    }
+
+    /// The rows of `instance`'s model-space vertices: `view_from_world ·
+    /// world_from_local` composed in f64 (the large translations cancel
+    /// there before anything is rounded to a pixel), then the projection.
+    pub fn rows_for(&self, instance: &Instance) -> Rows {
+        let a = instance.world_from_local;
+        let world_from_local = DAffine3 {
+            matrix3: a.matrix3.as_dmat3(),
+            translation: DVec3::from(Vec3::from(a.translation)),
+        };
+        self.view.after(&(self.view_from_world * world_from_local))
+    }
+
+    /// The corner of a world-space point.
+    #[cfg(test)]
+    pub fn world_corner(&self, p: DVec3) -> Corner {
+        self.view.corner(self.view_from_world.transform_point3(p))
+    }
+
+    /// The world-space ray through pixel position `(x, y)` (pixel centres
+    /// at `+0.5`, `y` down), in f32 for the BVHs: from the eye, or for an
+    /// orthographic camera from the plane of view depth 0, along the line
+    /// the rows map onto `(x, y)`, unit direction into the image. `None`
+    /// for a non-finite position.
+    pub fn world_ray(&self, x: f64, y: f64) -> Option<Ray> {
+        let [px, py, pw, ..] = self.view.0;
+        // The two planes x·w − X·w = 0 and y·w − Y·w = 0 meet in the line.
+        let a = px - pw * x;
+        let b = py - pw * y;
+        let mut dir = cross(a.truncate(), b.truncate());
+        let origin = match self.centre {
+            Centre::Eye(eye) => {
+                // Into the image: where w grows.
+                if pw.truncate().dot(dir) < 0.0 {
+                    dir = -dir;
+                }
+                eye
+            }
+            Centre::Parallel(along) => {
+                if along.dot(dir) < 0.0 {
+                    dir = -dir;
+                }
+                // The line's point on the plane z = 0.
+                let m = DMat3::from_cols(a.truncate(), b.truncate(), DVec3::Z).transpose();
+                m.inverse() * DVec3::new(-a.w, -b.w, 0.0)
+            }
+        };
+        let origin = self.world_from_view.transform_point3(origin);
+        let dir = self.world_from_view.transform_vector3(dir).normalize();
+        let ray = Ray::new(origin.as_vec3(), dir.as_vec3());
+        ray.is_valid().then_some(ray)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::camera::rh::{proj, view::look_at_mat4};
+    use glam::{Mat4, Vec3};
+
+    fn cameras() -> Vec<(&'static str, Camera)> {
+        let (eye, target, up) = (Vec3::new(1.0, 2.0, 6.0), Vec3::new(0.0, 0.5, 0.0), Vec3::Y);
+        let view = look_at_mat4(eye, target, up);
+        let aspect = 4.0 / 3.0;
+        let matrices: [(&str, Mat4); 6] = [
+            ("gl", proj::opengl::perspective(0.8, aspect, 0.1, 100.0)),
+            ("dx", proj::directx::perspective(0.8, aspect, 0.1, 100.0)),
+            (
+                "reverse-z infinite",
+                proj::directx::perspective_infinite_reverse(0.8, aspect, 0.1),
+            ),
+            (
+                "vulkan infinite, y down",
+                proj::vulkan::perspective_infinite(0.8, aspect, 0.1),
+            ),
+            (
+                "gl ortho",
+                proj::opengl::orthographic(-4.0, 4.0, -3.0, 3.0, 0.1, 100.0),
+            ),
+            (
+                "dx ortho reversed depth",
+                proj::directx::orthographic(-4.0, 4.0, -3.0, 3.0, 100.0, 0.1),
+            ),
+        ];
+        let mut all = vec![
+            (
+                "fov",
+                Camera::look_at(eye, target, up, Projection::Perspective { fov_y: 0.8 }).unwrap(),
+            ),
+            (
+                "height",
+                Camera::look_at(eye, target, up, Projection::Orthographic { height: 6.0 }).unwrap(),
+            ),
+        ];
+        for (name, m) in matrices {
+            all.push((name, Camera::from_matrices(view, m).unwrap()));
+        }
+        all
+    }
+
+    #[test]
+    fn every_projection_maps_a_point_to_the_pixel_project_gives() {
+        // Oracle: Camera::project (clip x, y over w for matrices; the fov and
+        // height formulas otherwise).
+        let points = [
+            Vec3::new(0.3, 0.7, -0.2),
+            Vec3::new(-1.5, 0.0, 1.0),
+            Vec3::new(2.0, 1.5, -3.0),
+        ];
+        for (name, camera) in cameras() {
+            let screen = Screen::new(&camera, 800, 600).expect(name);
+            let rows = screen.view.after(&camera.view_from_world());
+            for p in points {
+                let expected = camera.project(p, 800, 600).expect(name).as_dvec2();
+                let c = rows.local_corner(p);
+                assert!(c.h.z > 0.0, "{name}: {p} not in front");
+                assert!(
+                    c.pixel.distance(expected) < 1e-3,
+                    "{name}: {} vs {expected}",
+                    c.pixel
+                );
+                assert!(c.forward > 0.0, "{name}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_ray_through_a_pixel_runs_through_what_maps_there_nearest_first() {
+        // Oracle: the rows themselves. Points along the ray map back onto
+        // the pixel, and their depth grows along it, for every projection
+        // (reverse-Z included, whose clip z runs the other way).
+        for (name, camera) in cameras() {
+            let screen = Screen::new(&camera, 800, 600).expect(name);
+            let rows = screen.view.after(&camera.view_from_world());
+            for (x, y) in [(400.5, 300.5), (10.5, 590.5), (799.0, 0.25)] {
+                let ray = screen.world_ray(x, y).expect(name);
+                let mut last = f64::NEG_INFINITY;
+                for t in [1.0f32, 3.0, 6.0, 9.0] {
+                    let c = rows.local_corner(ray.at(t));
+                    assert!(
+                        c.pixel.distance(DVec2::new(x, y)) < 2e-3,
+                        "{name} ({x}, {y}) t {t}: {}",
+                        c.pixel
+                    );
+                    assert!(c.depth > last, "{name}: depth does not grow along the ray");
+                    last = c.depth;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_triangle_facing_the_eye_has_the_front_sign() {
+        // Oracle: the triangle's winding normal against the ray direction.
+        for (name, camera) in cameras() {
+            let screen = Screen::new(&camera, 800, 600).expect(name);
+            let rows = screen.view.after(&camera.view_from_world());
+            let ray = screen.world_ray(400.5, 300.5).unwrap();
+            let at = ray.at(5.0);
+            let (u, v) = ray.direction.any_orthonormal_pair();
+            for (tri, front) in [
+                ([at, at + u, at + v], u.cross(v).dot(ray.direction) < 0.0),
+                ([at, at + v, at + u], v.cross(u).dot(ray.direction) < 0.0),
+            ] {
+                let [a, b, c] = tri.map(|p| rows.local_corner(p).h);
+                let d = det3(a, b, c);
+                assert_eq!(d.signum() == screen.front_sign(), front, "{name}");
+            }
+        }
+    }
+}
