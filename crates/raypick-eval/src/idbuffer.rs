@@ -162,6 +162,30 @@ fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> (f64, DVec2) {
     (p.distance(a + e * s), e.perp().normalize_or_zero())
 }
 
+/// The screen distance (pixels, f64) from `centre` to the nearest edge of
+/// the triangles of `answers` whose two ends are in front of the camera,
+/// and that edge's unit normal on screen; `None` for no such edge.
+pub fn nearest_edge(
+    scene: &Scene,
+    camera: &Camera,
+    (w, h): (u32, u32),
+    centre: DVec2,
+    answers: &[Answer],
+) -> Option<(f64, DVec2)> {
+    answers
+        .iter()
+        .flatten()
+        .flat_map(|&(id, tri)| {
+            let corners = world_corners(scene, id, tri);
+            let pixels = corners.map(|c| pixel_of(camera, w, h, c));
+            (0..3).filter_map(move |k| {
+                let (a, b) = (pixels[k]?, pixels[(k + 1) % 3]?);
+                Some(segment_distance(centre, a, b))
+            })
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+}
+
 /// The ray pick through pixel position `(x, y)`.
 fn ray_answer(
     scene: &Scene,
@@ -186,19 +210,7 @@ fn explain(
     settings: &RayCastSettings,
 ) -> Cause {
     let centre = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
-    // The nearest edge of either triangle.
-    let nearest = answers
-        .iter()
-        .flatten()
-        .flat_map(|&(id, tri)| {
-            let corners = world_corners(scene, id, tri);
-            let pixels = corners.map(|c| pixel_of(camera, size.0, size.1, c));
-            (0..3).filter_map(move |k| {
-                let (a, b) = (pixels[k]?, pixels[(k + 1) % 3]?);
-                Some(segment_distance(centre, a, b))
-            })
-        })
-        .min_by(|a, b| a.0.total_cmp(&b.0));
+    let nearest = nearest_edge(scene, camera, size, centre, &answers);
     if let Some((distance, normal)) = nearest {
         if distance <= OFFSET_PX {
             let side = |s: f64| {

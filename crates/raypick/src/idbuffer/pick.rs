@@ -33,7 +33,8 @@ impl Scene {
     /// [`Scene::render_ids`] draws there (same setup, rules and depth
     /// test; the walk is on the f32 ray, so it can differ only where a
     /// leaf's box passes within rounding of the line); `None` for the
-    /// background.
+    /// background and for an image without pixels. Any finite position is
+    /// sampled, inside the image or not.
     pub fn pick_id(
         &self,
         camera: &Camera,
@@ -43,6 +44,9 @@ impl Scene {
         height: u32,
         settings: &IdBufferSettings,
     ) -> Option<PixelHit> {
+        if width == 0 || height == 0 {
+            return None;
+        }
         let screen = Screen::new(camera, width, height)?;
         let sample = DVec2::new(x as f64, y as f64);
         let ray = screen.world_ray(sample.x, sample.y)?;
