@@ -1,6 +1,7 @@
 //! The line formats other programs parse (README, "The command"): keep field names stable.
 
-use raypick::{Hit, Scene, Source};
+use glam::Vec3;
+use raypick::{Hit, InstanceId, Scene, Source};
 use serde::Serialize;
 
 /// One line of `cast --json` (and the output of `pick --json`).
@@ -12,7 +13,9 @@ pub struct HitLine {
     body: Option<HitBody>,
 }
 
-/// The fields of a hit.
+/// The fields of a hit. A method that cannot give a field leaves it out
+/// (an ID-buffer pick without barycentrics has no `t`, `u`, `v`, `point`,
+/// `uv` or frame).
 #[derive(Serialize)]
 struct HitBody {
     instance: u32,
@@ -20,10 +23,14 @@ struct HitBody {
     /// instances made in code.
     source: Source,
     triangle: u32,
-    t: f32,
-    u: f32,
-    v: f32,
-    point: [f32; 3],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    t: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    u: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    v: Option<f32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    point: Option<[f32; 3]>,
     /// World geometric normal (unit, world winding).
     normal: [f32; 3],
     front_face: bool,
@@ -48,21 +55,64 @@ impl HitLine {
             body: hit.map(|h| HitBody::new(h, scene)),
         }
     }
+
+    /// The instance and triangle of the hit, if any.
+    pub fn instance_and_triangle(&self) -> Option<(u32, u32)> {
+        self.body.as_ref().map(|b| (b.instance, b.triangle))
+    }
+
+    /// The line for ray `ray` with a pick that names only the instance and
+    /// triangle (an ID-buffer pixel without barycentrics): the triangle's
+    /// world normal and the face it shows to the ray, and nothing of the
+    /// point.
+    pub fn triangle_only(
+        ray: usize,
+        instance: InstanceId,
+        triangle: u32,
+        direction: Vec3,
+        scene: &Scene,
+    ) -> Self {
+        let normal = scene
+            .geometric_normal(instance, triangle)
+            .unwrap_or(Vec3::ZERO);
+        Self {
+            ray,
+            hit: true,
+            body: Some(HitBody {
+                instance: instance.0,
+                source: source_of(instance, scene),
+                triangle,
+                t: None,
+                u: None,
+                v: None,
+                point: None,
+                normal: normal.to_array(),
+                front_face: direction.dot(normal) < 0.0,
+                uv: None,
+                shading_normal: None,
+                tangent: None,
+                bitangent: None,
+                handedness: None,
+            }),
+        }
+    }
+}
+
+/// Where an instance came from (`Code` for one the scene no longer has).
+fn source_of(instance: InstanceId, scene: &Scene) -> Source {
+    scene.instance(instance).map_or(Source::Code, |i| i.source)
 }
 
 impl HitBody {
     fn new(h: &Hit, scene: &Scene) -> Self {
-        let source = scene
-            .instance(h.instance)
-            .map_or(Source::Code, |i| i.source);
         Self {
             instance: h.instance.0,
-            source,
+            source: source_of(h.instance, scene),
             triangle: h.triangle,
-            t: h.t,
-            u: h.u,
-            v: h.v,
-            point: h.point.to_array(),
+            t: Some(h.t),
+            u: Some(h.u),
+            v: Some(h.v),
+            point: Some(h.point.to_array()),
             normal: h.geometric_normal.to_array(),
             front_face: h.front_face,
             uv: h.uv.map(|uv| uv.to_array()),

@@ -9,6 +9,7 @@ mod cast;
 
 mod crosscheck_cmd;
 mod drag;
+mod idbuffer_cmd;
 mod json;
 mod pick;
 mod render;
@@ -47,6 +48,9 @@ enum Command {
     /// docs/precision.svg); with --tangents, tangent generators against exact answers
     /// (docs/tangents.svg).
     Accuracy(AccuracyArgs),
+    /// Draw the scene's ID buffer (instance and triangle per pixel) as a false-colour PNG; with
+    /// --bench, measure its passes against ray picking (docs/idbuffer_bench.md).
+    Idbuffer(idbuffer_cmd::IdBufferArgs),
     /// Ray-cast a picture of the scene (Lambert, fixed light) to a PNG; --figure4 draws the
     /// teapot bump-mapped through every tangent method.
     Render(render::RenderArgs),
@@ -109,6 +113,7 @@ fn main() -> ExitCode {
         Command::Accuracy(a) if a.tangents => tangents::run(&a, &mut out),
         Command::Accuracy(a) => accuracy_cmd::run(&a, &mut out),
         Command::Render(a) => render::run(&a, &mut out),
+        Command::Idbuffer(a) => idbuffer_cmd::run(&a, &mut out),
     };
     let result = result.and_then(|()| out.flush().map_err(io_error));
     match result {

@@ -2,8 +2,9 @@
 
 use std::io::Write;
 
-use clap::Args;
+use clap::{Args, ValueEnum};
 use glam::Vec3;
+use raypick::idbuffer::IdBufferSettings;
 use raypick::{Camera, Projection, RayCastSettings, Scene};
 
 use crate::args::{parse_pair, parse_size, parse_vec3, KernelArg, SceneArg};
@@ -51,6 +52,16 @@ impl CameraArgs {
     }
 }
 
+/// `--method`: how `pick` finds what is under the pixel.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// The ray through the pixel, through the BVHs in model space.
+    Ray,
+    /// A 1×1 ID-buffer pass at the pixel, completed from its barycentrics
+    /// into the same hit (docs/idbuffer.md).
+    IdBuffer,
+}
+
 /// `raypick pick` arguments.
 #[derive(Args)]
 pub struct PickArgs {
@@ -61,9 +72,16 @@ pub struct PickArgs {
     pixel: (f32, f32),
     #[command(flatten)]
     camera: CameraArgs,
-    /// Triangle kernel.
+    /// Triangle kernel (--method ray).
     #[arg(long, value_enum, default_value = "watertight")]
     kernel: KernelArg,
+    /// How to pick.
+    #[arg(long, value_enum, default_value = "ray")]
+    method: MethodArg,
+    /// With --method id-buffer: draw no barycentrics, so the pick names the
+    /// instance and triangle only (no t, u, v, point, uv or frame).
+    #[arg(long, requires = "method")]
+    no_barycentrics: bool,
     /// One JSON line, the same object as a line of `cast --json`.
     #[arg(long)]
     json: bool,
@@ -74,18 +92,43 @@ pub fn run(args: &PickArgs, out: &mut impl Write) -> Result<(), String> {
     let scene = args.scene.load()?;
     let camera = args.camera.camera(&scene)?;
     let (w, h) = args.camera.size;
-    let ray = camera.ray_through_pixel(args.pixel.0, args.pixel.1, w, h);
-    let settings = RayCastSettings::default().with_kernel(args.kernel.into());
-    let hit = scene.cast_ray(&ray, &settings);
+    let (x, y) = args.pixel;
+    let ray = camera.ray_through_pixel(x, y, w, h);
+    let (hit, line) = match args.method {
+        MethodArg::Ray => {
+            let settings = RayCastSettings::default().with_kernel(args.kernel.into());
+            let hit = scene.cast_ray(&ray, &settings);
+            let line = HitLine::new(0, hit.as_ref(), &scene);
+            (hit, line)
+        }
+        MethodArg::IdBuffer => {
+            let settings = IdBufferSettings::default().with_barycentrics(!args.no_barycentrics);
+            let pixel = scene.pick_id(&camera, x, y, w, h, &settings);
+            let hit = pixel
+                .and_then(|p| p.ray_hit(&scene, &ray))
+                .and_then(|r| scene.complete_hit(&r));
+            let line = match (pixel, &hit) {
+                (Some(p), None) => {
+                    HitLine::triangle_only(0, p.instance, p.triangle, ray.direction, &scene)
+                }
+                _ => HitLine::new(0, hit.as_ref(), &scene),
+            };
+            (hit, line)
+        }
+    };
     let io = super::io_error;
     if args.json {
-        let line = serde_json::to_string(&HitLine::new(0, hit.as_ref(), &scene))
-            .map_err(|e| e.to_string())?;
+        let line = serde_json::to_string(&line).map_err(|e| e.to_string())?;
         writeln!(out, "{line}").map_err(io)
     } else {
-        match &hit {
-            Some(h) => writeln!(out, "{}", describe(h, &scene)).map_err(io),
-            None => writeln!(out, "miss").map_err(io),
+        match (&hit, line.instance_and_triangle()) {
+            (Some(h), _) => writeln!(out, "{}", describe(h, &scene)).map_err(io),
+            (None, Some((instance, triangle))) => writeln!(
+                out,
+                "hit instance {instance}, triangle {triangle} (no point: picked without barycentrics)"
+            )
+            .map_err(io),
+            (None, None) => writeln!(out, "miss").map_err(io),
         }
     }
 }

@@ -130,15 +130,20 @@ fn render(
     pixels
 }
 
-/// A panel of a picture: pixels and a label drawn at its top left.
-struct Panel {
-    pixels: Vec<u8>,
-    label: String,
+/// A panel of a picture: RGB8 pixels and a label drawn at its top left.
+pub(crate) struct Panel {
+    pub pixels: Vec<u8>,
+    pub label: String,
 }
 
 /// Writes `panels` (each `size`) in a grid of `columns` to a PNG, with their
 /// labels.
-fn write_png(path: &Path, size: (u32, u32), columns: u32, panels: &[Panel]) -> Result<(), String> {
+pub(crate) fn write_png(
+    path: &Path,
+    size: (u32, u32),
+    columns: u32,
+    panels: &[Panel],
+) -> Result<(), String> {
     use plotters::prelude::*;
     let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
     let columns = columns.clamp(1, panels.len().max(1) as u32);

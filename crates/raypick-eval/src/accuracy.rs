@@ -22,14 +22,16 @@
 //! cancel before anything is rounded, not model space versus view space.
 
 use std::fmt;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
-use glam::{Affine3A, DAffine3, DVec3, Quat, Vec3};
+use glam::{Affine3A, DAffine3, DVec3, Quat, Vec2, Vec3};
+use raypick::idbuffer::{IdBuffer, IdBufferSettings, PixelHit};
 
 use crate::rng::Rng;
 use thiserror::Error;
 
+use crate::idbuffer::pixel_of;
 use crate::view_space::{pick_view_space, ViewSpaceFlavour};
 use raypick::Mesh;
 use raypick::Model;
@@ -54,6 +56,15 @@ pub enum Method {
     ViewNaive,
     /// [`pick_view_space`] with [`ViewSpaceFlavour::CameraRelative`].
     ViewRelative,
+    /// The ID buffer's 1×1 pass ([`Scene::pick_id`]) at the ray's pixel
+    /// position in an [`IMAGE`]-sized view (projected in f64, rounded to
+    /// f32), its point from the pass's barycentrics.
+    IdBuffer1x1,
+    /// One whole [`IMAGE`]-sized ID buffer ([`Scene::render_ids`]) per pick
+    /// (the seed's "draw the index image when the user clicks"), read at
+    /// the pixel holding the ray's position: its point is the one at that
+    /// pixel's centre, up to half a pixel from the ray's.
+    IdBufferFrame,
     /// Embree 3 (`RTC_SCENE_FLAG_ROBUST`), the reference implementation.
     #[cfg(feature = "embree")]
     Embree,
@@ -68,6 +79,8 @@ impl Method {
             Method::F32Inverse,
             Method::ViewNaive,
             Method::ViewRelative,
+            Method::IdBuffer1x1,
+            Method::IdBufferFrame,
             #[cfg(feature = "embree")]
             Method::Embree,
         ]
@@ -75,7 +88,7 @@ impl Method {
 
     /// The stable name used in tables, JSON and charts (`raypick-mt`,
     /// `raypick-watertight`, `f32-inverse`, `view-naive`, `view-relative`,
-    /// `embree`).
+    /// `id-buffer-1x1`, `id-buffer-frame`, `embree`).
     pub fn name(self) -> &'static str {
         match self {
             Method::RaypickMt => "raypick-mt",
@@ -83,6 +96,8 @@ impl Method {
             Method::F32Inverse => "f32-inverse",
             Method::ViewNaive => "view-naive",
             Method::ViewRelative => "view-relative",
+            Method::IdBuffer1x1 => "id-buffer-1x1",
+            Method::IdBufferFrame => "id-buffer-frame",
             #[cfg(feature = "embree")]
             Method::Embree => "embree",
         }
@@ -158,6 +173,9 @@ pub enum AccuracyError {
         source: Box<dyn std::error::Error + Send + Sync>,
     },
 }
+
+/// The image the ID-buffer methods draw: the command's default size.
+pub const IMAGE: (u32, u32) = (800, 600);
 
 /// Icosphere subdivisions accepted by [`FarObject::new`] (7 is 327,680
 /// triangles).
@@ -274,6 +292,9 @@ pub struct FarObject {
     /// The same model under the identity: [`Method::F32Inverse`] moves the
     /// ray itself and casts here.
     model_space: Scene,
+    /// The ID buffer of the camera's [`IMAGE`], drawn on first need
+    /// ([`Method::IdBufferFrame`] reads it; its timing draws it anew).
+    frame: OnceLock<IdBuffer>,
     #[cfg(feature = "embree")]
     embree: crate::embree::EmbreeScene,
 }
@@ -359,6 +380,7 @@ impl FarObject {
             },
             local_from_world,
             model_space,
+            frame: OnceLock::new(),
         })
     }
 
@@ -541,6 +563,38 @@ impl FarObject {
         Ray::new(eye.as_vec3(), (target - eye).normalize().as_vec3())
     }
 
+    /// The pixel position of `ray`'s direction from the eye in the camera's
+    /// [`IMAGE`] (projected in f64, so that far from the origin the eye's
+    /// magnitude does not swamp the direction); `None` outside the image.
+    fn pixel(&self, ray: &Ray) -> Option<Vec2> {
+        let (w, h) = IMAGE;
+        let eye = self.camera.world_from_view().translation;
+        let p = pixel_of(&self.camera, w, h, eye + ray.direction.as_dvec3())?.as_vec2();
+        (p.x >= 0.0 && p.y >= 0.0 && p.x < w as f32 && p.y < h as f32).then_some(p)
+    }
+
+    /// The camera's [`IMAGE`]-sized ID buffer (drawn once).
+    fn frame(&self) -> &IdBuffer {
+        let (w, h) = IMAGE;
+        self.frame.get_or_init(|| {
+            self.scene
+                .render_ids(&self.camera, w, h, &IdBufferSettings::default())
+        })
+    }
+
+    /// An ID-buffer pixel as a method's hit along `ray` (its `t` that of
+    /// the pixel's point).
+    fn method_hit(&self, pixel: PixelHit, ray: &Ray) -> Option<MethodHit> {
+        let hit = pixel.ray_hit(&self.scene, ray)?;
+        Some(MethodHit {
+            instance: hit.instance,
+            triangle: hit.triangle,
+            t: hit.t,
+            u: hit.u,
+            v: hit.v,
+        })
+    }
+
     /// Picks with `method`: the closest hit with `t ≥ 0`, both faces.
     pub fn pick(&self, method: Method, ray: &Ray) -> Option<MethodHit> {
         let from_hit = |h: raypick::Hit| MethodHit {
@@ -587,6 +641,20 @@ impl FarObject {
                 ViewSpaceFlavour::CameraRelative,
             )
             .map(from_hit),
+            Method::IdBuffer1x1 => {
+                let (w, h) = IMAGE;
+                let p = self.pixel(ray)?;
+                let settings = IdBufferSettings::default();
+                let pixel = self
+                    .scene
+                    .pick_id(&self.camera, p.x, p.y, w, h, &settings)?;
+                self.method_hit(pixel, ray)
+            }
+            Method::IdBufferFrame => {
+                let p = self.pixel(ray)?;
+                let pixel = self.frame().get(p.x as u32, p.y as u32)?;
+                self.method_hit(pixel, ray)
+            }
             #[cfg(feature = "embree")]
             Method::Embree => self
                 .embree
@@ -801,14 +869,23 @@ fn measure(
     };
     // Timing: a warm-up pass, then `repeats` passes; the median of the
     // per-pass mean (timing each pick alone would add Instant's own cost).
+    // A pick of the frame method costs a whole frame: its passes draw one.
     let mut pass_ns = Vec::with_capacity(repeats);
     for pass in 0..=repeats {
         let start = Instant::now();
-        for ray in rays {
-            std::hint::black_box(object.pick(method, std::hint::black_box(ray)));
-        }
+        let n = if method == Method::IdBufferFrame {
+            let (w, h) = IMAGE;
+            let settings = IdBufferSettings::default();
+            std::hint::black_box(object.scene.render_ids(&object.camera, w, h, &settings));
+            1
+        } else {
+            for ray in rays {
+                std::hint::black_box(object.pick(method, std::hint::black_box(ray)));
+            }
+            rays.len()
+        };
         if pass > 0 {
-            pass_ns.push(start.elapsed().as_nanos() as f64 / rays.len().max(1) as f64);
+            pass_ns.push(start.elapsed().as_nanos() as f64 / n.max(1) as f64);
         }
     }
     pass_ns.sort_by(f64::total_cmp);

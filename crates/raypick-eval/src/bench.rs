@@ -43,7 +43,7 @@ pub struct Row {
 
 /// The ladder plus (100, 1e3), so that 1e2 and 1e5 instances of the
 /// same model can be compared.
-const FULL: [(usize, usize); 7] = [
+pub(crate) const FULL: [(usize, usize); 7] = [
     (1, 1_000),
     (1, 100_000),
     (1, 1_000_000),
@@ -52,7 +52,8 @@ const FULL: [(usize, usize); 7] = [
     (10_000, 10_000),
     (100_000, 1_000),
 ];
-const QUICK: [(usize, usize); 4] = [(1, 1_000), (1, 100_000), (100, 10_000), (10_000, 1_000)];
+pub(crate) const QUICK: [(usize, usize); 4] =
+    [(1, 1_000), (1, 100_000), (100, 10_000), (10_000, 1_000)];
 
 /// A method under test: a name and a pick. Each pick passes its whole
 /// answer through `black_box` before testing it for a hit: the build inlines
@@ -70,9 +71,9 @@ struct Method<'a> {
 /// Median and p99 of single-pick latencies over `rays` (after a warm-up),
 /// stopping early once `budget_s` is spent (the brute-force methods, whose
 /// picks take milliseconds).
-fn latency(
-    pick: &dyn Fn(&Ray) -> bool,
-    rays: &[Ray],
+fn latency<T>(
+    pick: &dyn Fn(&T) -> bool,
+    rays: &[T],
     warmup: usize,
     budget_s: f64,
 ) -> (f64, f64, usize) {
@@ -105,9 +106,9 @@ const ROUNDS: usize = 15;
 /// A round takes milliseconds, so a burst of load from other jobs on this
 /// shared machine spoils a round of one method or two, and the median over
 /// rounds drops it instead of reporting it as that method's speed.
-fn repeated_latencies(
-    picks: &[&dyn Fn(&Ray) -> bool],
-    rays: &[Ray],
+pub(crate) fn repeated_latencies<T>(
+    picks: &[&dyn Fn(&T) -> bool],
+    rays: &[T],
     warmup: usize,
 ) -> Vec<(f64, f64, usize)> {
     let mut rounds = vec![Vec::with_capacity(ROUNDS); picks.len()];

@@ -14,6 +14,7 @@ pub mod crosscheck;
 #[cfg(feature = "embree")]
 pub mod embree;
 pub mod idbuffer;
+pub mod idbuffer_bench;
 pub mod meshes;
 pub mod models;
 pub mod oracle;

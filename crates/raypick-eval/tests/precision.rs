@@ -202,6 +202,31 @@ fn the_table_reports_what_the_direct_measurement_shows() {
     assert!(inv.misses > 0 || inv.p99_error > 1e-3, "{text}");
     let near = table.row(Method::F32Inverse, 1.0).expect("row");
     assert!(near.p99_error <= CORE_BOUND && near.misses == 0, "{text}");
+    // The ID buffer in f64 with the large translations cancelled first: as
+    // exact at 1e7 as at 1, up to the f32 rounding of the pixel position
+    // it samples (about 3e-5 px here); never leaking. Its frame read gives
+    // the point at the pixel's centre, up to half a pixel's diagonal away
+    // (0.003 object radii facing the eye, more where the surface slants):
+    // far from exact.
+    for d in [1.0, 1e7] {
+        let one = table.row(Method::IdBuffer1x1, d).expect("row");
+        assert_eq!(
+            (one.misses, one.edge_leaks, one.vertex_leaks),
+            (0, 0, 0),
+            "{text}"
+        );
+        assert!(one.p99_error <= 5.0 * CORE_BOUND, "{text}");
+        let frame = table.row(Method::IdBufferFrame, d).expect("row");
+        assert_eq!(
+            (frame.misses, frame.edge_leaks, frame.vertex_leaks),
+            (0, 0, 0),
+            "{text}"
+        );
+        assert!(
+            frame.p99_error <= 0.01 && frame.p99_error > 100.0 * CORE_BOUND,
+            "{text}"
+        );
+    }
 }
 
 #[test]

@@ -4,7 +4,7 @@
 use super::buffer::{pixel_id, IdBuffer};
 use glam::{DVec2, Vec3};
 
-use super::raster::{sample_bounds, samples_in, Setup};
+use super::raster::{sample_bounds, samples_in, Corners, Setup};
 use super::screen::{Corner, Rows, Screen};
 use super::{IdBufferSettings, Rect};
 use crate::bounds::Aabb;
@@ -17,7 +17,7 @@ use crate::scene::Scene;
 #[inline]
 pub(super) fn draw(
     buffer: &mut IdBuffer,
-    corners: &[Corner; 3],
+    corners: Corners,
     id: u64,
     screen: &Screen,
     cull: bool,
@@ -48,17 +48,14 @@ fn box_may_cover(rows: &Rows, aabb: Aabb, near: f64, scissor: Rect) -> bool {
     if !aabb.is_valid() {
         return false;
     }
-    let corners: Vec<Corner> = (0..8)
-        .map(|k| {
-            let pick = |bit: usize, lo: f32, hi: f32| if k & bit == 0 { lo } else { hi };
-            Vec3::new(
-                pick(1, aabb.min.x, aabb.max.x),
-                pick(2, aabb.min.y, aabb.max.y),
-                pick(4, aabb.min.z, aabb.max.z),
-            )
-        })
-        .map(|p| rows.local_corner(p))
-        .collect();
+    let corners: [Corner; 8] = std::array::from_fn(|k| {
+        let pick = |bit: usize, lo: f32, hi: f32| if k & bit == 0 { lo } else { hi };
+        rows.local_corner(Vec3::new(
+            pick(1, aabb.min.x, aabb.max.x),
+            pick(2, aabb.min.y, aabb.max.y),
+            pick(4, aabb.min.z, aabb.max.z),
+        ))
+    });
     if corners.iter().all(|c| c.forward < near) {
         return false;
     }
@@ -124,9 +121,9 @@ impl Scene {
             corners.clear();
             corners.extend(mesh.positions().iter().map(|&p| rows.local_corner(p)));
             for (t, tri) in mesh.triangles().iter().enumerate() {
-                let c = tri.map(|i| corners[i as usize]);
+                let c = tri.map(|i| &corners[i as usize]);
                 let pid = pixel_id(id.0, t as u32);
-                draw(&mut buffer, &c, pid, &screen, cull, near, scissor);
+                draw(&mut buffer, c, pid, &screen, cull, near, scissor);
             }
         }
         buffer

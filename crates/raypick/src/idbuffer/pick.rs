@@ -84,12 +84,12 @@ impl Scene {
                         let tri = mesh.triangles()[triangle as usize];
                         let positions = tri.map(|i| mesh.positions()[i as usize]);
                         let corners = positions.map(|p| rows.local_corner(p));
-                        let holds = screen_box(&corners, near)
+                        let holds = screen_box(corners.each_ref(), near)
                             .is_some_and(|(lo, hi)| box_holds(lo, hi, sample));
                         if !holds {
                             return;
                         }
-                        let Some(f) = Setup::new(&corners, screen.front_sign(), cull)
+                        let Some(f) = Setup::new(corners.each_ref(), screen.front_sign(), cull)
                             .and_then(|s| s.sample(sample.x, sample.y, near))
                         else {
                             return;

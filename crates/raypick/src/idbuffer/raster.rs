@@ -14,6 +14,10 @@ use glam::{DVec2, DVec3};
 use super::screen::{cross, det3, Corner};
 use super::Rect;
 
+/// A triangle's three corners, by reference (a frame pass shares each
+/// vertex's corner among its triangles).
+pub(crate) type Corners<'a> = [&'a Corner; 3];
+
 /// A triangle ready to test samples.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Setup {
@@ -46,7 +50,7 @@ impl Setup {
     /// `cull` and it faces away (`front_sign`: the determinant's sign for a
     /// front face).
     #[inline]
-    pub fn new(corners: &[Corner; 3], front_sign: f64, cull: bool) -> Option<Self> {
+    pub fn new(corners: Corners, front_sign: f64, cull: bool) -> Option<Self> {
         let [h0, h1, h2] = corners.map(|c| c.h);
         let det = det3(h0, h1, h2);
         if det == 0.0 || !det.is_finite() {
@@ -111,13 +115,18 @@ fn owns_its_samples(e: DVec3) -> bool {
 /// clipping interpolation round by a few ulps, and a sample exactly on the
 /// bound must not be skipped before its edge functions decide.
 fn slack(v: f64) -> f64 {
-    1e-12 * (1.0 + v.abs())
+    // An unbounded side stays unbounded (∞ − ∞ would be NaN).
+    if v.is_finite() {
+        1e-12 * (1.0 + v.abs())
+    } else {
+        0.0
+    }
 }
 
 /// The samples (pixel centres) of `scissor` that the triangle's part in
 /// front of the near plane may cover ([`screen_box`]); `None` when no
 /// sample can be covered.
-pub(crate) fn sample_bounds(corners: &[Corner; 3], near: f64, scissor: Rect) -> Option<Rect> {
+pub(crate) fn sample_bounds(corners: Corners, near: f64, scissor: Rect) -> Option<Rect> {
     let (lo, hi) = screen_box(corners, near)?;
     samples_in(lo, hi, scissor)
 }
@@ -126,7 +135,7 @@ pub(crate) fn sample_bounds(corners: &[Corner; 3], near: f64, scissor: Rect) -> 
 /// corners' box, or when it reaches behind the near plane the box of the
 /// part clipped to it; unbounded (±∞) when that part reaches the eye plane;
 /// `None` when nothing is in front.
-pub(crate) fn screen_box(corners: &[Corner; 3], near: f64) -> Option<(DVec2, DVec2)> {
+pub(crate) fn screen_box(corners: Corners, near: f64) -> Option<(DVec2, DVec2)> {
     if corners.iter().all(|c| c.h.z > 0.0 && c.forward >= near) {
         let p = corners.map(|c| c.pixel);
         Some((p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2])))
@@ -151,10 +160,20 @@ pub(crate) fn box_holds(lo: DVec2, hi: DVec2, p: DVec2) -> bool {
 pub(crate) fn samples_in(lo: DVec2, hi: DVec2, scissor: Rect) -> Option<Rect> {
     let (lo, hi) = grown(lo, hi);
     // Sample k (centre k + 0.5) lies in [lo, hi] for ceil(lo − 0.5) ≤ k ≤
-    // floor(hi − 0.5); clamped before the conversion (which saturates).
-    let first = |v: f64, min: u32, max: u32| (v - 0.5).ceil().clamp(min as f64, max as f64) as u32;
-    let end =
-        |v: f64, min: u32, max: u32| ((v - 0.5).floor() + 1.0).clamp(min as f64, max as f64) as u32;
+    // floor(hi − 0.5). Clamped into the scissor's range first (≥ 0; a NaN
+    // bound clamps to the scissor's side, unbounded), where truncation is
+    // floor: no libm call
+    // on x86-64 without SSE4.1, where ceil and floor are (they were a
+    // third of a frame's instructions).
+    let first = |v: f64, min: u32, max: u32| {
+        let v = (v - 0.5).max(min as f64).min(max as f64);
+        let t = v as u32;
+        t + ((t as f64) < v) as u32
+    };
+    let end = |v: f64, min: u32, max: u32| {
+        let v = (v - 0.5).min(max as f64 - 1.0).max(min as f64 - 1.0);
+        (v + 1.0) as u32
+    };
     let r = Rect {
         x0: first(lo.x, scissor.x0, scissor.x1),
         x1: end(hi.x, scissor.x0, scissor.x1),
@@ -169,7 +188,7 @@ pub(crate) fn samples_in(lo: DVec2, hi: DVec2, scissor: Rect) -> Option<Rect> {
 /// it, unbounded (±∞) when a clipped corner is not in front of the eye
 /// (`near = 0` at a perspective camera: the part in front reaches the eye
 /// plane).
-fn clipped_box(corners: &[Corner; 3], near: f64) -> Option<(DVec2, DVec2)> {
+fn clipped_box(corners: Corners, near: f64) -> Option<(DVec2, DVec2)> {
     let mut lo = DVec2::INFINITY;
     let mut hi = DVec2::NEG_INFINITY;
     let mut any = false;
@@ -185,7 +204,7 @@ fn clipped_box(corners: &[Corner; 3], near: f64) -> Option<(DVec2, DVec2)> {
         }
     };
     for k in 0..3 {
-        let (a, b) = (&corners[k], &corners[(k + 1) % 3]);
+        let (a, b) = (corners[k], corners[(k + 1) % 3]);
         let (ina, inb) = (a.forward >= near, b.forward >= near);
         if ina {
             add(a.h);
@@ -221,7 +240,7 @@ mod tests {
     }
 
     fn covers(corners: [Corner; 3], x: f64, y: f64) -> bool {
-        Setup::new(&corners, 1.0, false)
+        Setup::new(corners.each_ref(), 1.0, false)
             .and_then(|s| s.sample(x, y, 0.0))
             .is_some()
     }
@@ -269,7 +288,7 @@ mod tests {
             flat(10.0, 2.0, 2.0),
             flat(3.0, 9.0, 4.0),
         ];
-        let s = Setup::new(&t, 1.0, false).unwrap();
+        let s = Setup::new(t.each_ref(), 1.0, false).unwrap();
         let f = s.sample(4.5, 3.5, 0.0).unwrap();
         let p = t[0].pixel * f.weights[0] + t[1].pixel * f.weights[1] + t[2].pixel * f.weights[2];
         assert!(p.distance(DVec2::new(4.5, 3.5)) < 1e-12);
@@ -279,18 +298,59 @@ mod tests {
     }
 
     #[test]
+    fn a_sample_range_holds_exactly_the_centres_inside_the_grown_box() {
+        // Oracle: every centre of the scissor tested against the box.
+        let mut rng = raypick_eval::rng::Rng::new(5);
+        let scissor = Rect::new(3, 2, 40, 30);
+        let special = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -7.5,
+            3.5,
+            39.5,
+            40.5,
+        ];
+        for case in 0..4000 {
+            let mut v = || match rng.below(4) {
+                0 => special[rng.below(special.len())],
+                1 => rng.below(50) as f64 - 5.0 + 0.5,
+                _ => rng.f64() * 60.0 - 10.0,
+            };
+            let (lo, hi) = (DVec2::new(v(), v()), DVec2::new(v(), v()));
+            let r = samples_in(lo, hi, scissor);
+            // A NaN bound bounds nothing (conservative: the edge functions
+            // decide).
+            let unbounded =
+                |v: DVec2, inf: f64| DVec2::select(v.is_nan_mask(), DVec2::splat(inf), v);
+            let (glo, ghi) = grown(
+                unbounded(lo, f64::NEG_INFINITY),
+                unbounded(hi, f64::INFINITY),
+            );
+            for y in scissor.y0..scissor.y1 {
+                for x in scissor.x0..scissor.x1 {
+                    let c = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
+                    let inside = c.cmpge(glo).all() && c.cmple(ghi).all();
+                    let listed = r.is_some_and(|r| r.contains(x, y));
+                    assert_eq!(listed, inside, "case {case}: {lo} {hi} ({x}, {y}) {r:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn culling_drops_only_back_faces() {
         let (a, b, c) = (
             flat(0.0, 0.0, 1.0),
             flat(8.0, 0.0, 1.0),
             flat(0.0, 8.0, 1.0),
         );
-        let front = Setup::new(&[a, b, c], 1.0, true).unwrap();
+        let front = Setup::new([&a, &b, &c], 1.0, true).unwrap();
         assert!(front.front);
-        assert!(Setup::new(&[a, c, b], 1.0, true).is_none());
-        assert!(!Setup::new(&[a, c, b], 1.0, false).unwrap().front);
+        assert!(Setup::new([&a, &c, &b], 1.0, true).is_none());
+        assert!(!Setup::new([&a, &c, &b], 1.0, false).unwrap().front);
         // Degenerate: no setup.
-        assert!(Setup::new(&[a, b, flat(4.0, 0.0, 1.0)], 1.0, false).is_none());
+        assert!(Setup::new([&a, &b, &flat(4.0, 0.0, 1.0)], 1.0, false).is_none());
     }
 
     #[test]
@@ -301,11 +361,11 @@ mod tests {
             flat(10.0, 0.0, 10.0),
             flat(0.0, 10.0, 0.0),
         ];
-        let s = Setup::new(&t, 1.0, false).unwrap();
+        let s = Setup::new(t.each_ref(), 1.0, false).unwrap();
         assert!(s.sample(2.5, 2.5, 3.0).is_none());
         assert!(s.sample(3.5, 2.5, 3.0).is_some());
         // The bounds are clipped there too: x from 3 to 10.
-        let r = sample_bounds(&t, 3.0, Rect::new(0, 0, 20, 20)).unwrap();
+        let r = sample_bounds(t.each_ref(), 3.0, Rect::new(0, 0, 20, 20)).unwrap();
         assert_eq!((r.x0, r.x1, r.y0, r.y1), (3, 10, 0, 7));
     }
 
@@ -321,7 +381,7 @@ mod tests {
         };
         let t = [flat(5.0, 5.0, 1.0), flat(6.0, 5.0, 1.0), behind];
         let scissor = Rect::new(2, 3, 40, 30);
-        assert_eq!(sample_bounds(&t, 0.0, scissor), Some(scissor));
-        assert_eq!(sample_bounds(&[behind; 3], 0.0, scissor), None);
+        assert_eq!(sample_bounds(t.each_ref(), 0.0, scissor), Some(scissor));
+        assert_eq!(sample_bounds([&behind; 3], 0.0, scissor), None);
     }
 }

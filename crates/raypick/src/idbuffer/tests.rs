@@ -68,7 +68,7 @@ fn coverage(scene: &Scene, camera: &Camera, (w, h): (u32, u32)) -> Vec<(DVec2, u
         .iter()
         .filter_map(|t| {
             let c = t.map(|i| rows.local_corner(mesh.positions()[i as usize]));
-            Setup::new(&c, screen.front_sign(), false)
+            Setup::new(c.each_ref(), screen.front_sign(), false)
         })
         .collect();
     let mut out = Vec::new();
