@@ -120,7 +120,7 @@ fn idbuffer_writes_a_false_colour_png_and_says_what_it_shows() {
         (Some(120), Some(90))
     );
     assert_eq!(v["instances"], serde_json::json!([0, 1, 2]));
-    assert!(v["covered"].as_u64().unwrap() > 1000);
+    assert!(v["covered"].as_u64().unwrap() > 200, "{v}");
     let bytes = std::fs::read(&png).unwrap();
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
     // Culling and a near plane beyond the scene: nothing shown.

@@ -90,7 +90,7 @@ pub fn run(config: &IdBenchConfig, mut on_row: impl FnMut(&IdBenchRow)) -> IdBen
     let (picks, warmup, frames) = if config.quick {
         (300, 50, 2)
     } else {
-        (2000, 200, 5)
+        (2000, 200, 3)
     };
     let (w, h) = FRAME;
     let mut report = IdBenchReport::default();
