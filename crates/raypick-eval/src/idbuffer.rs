@@ -200,16 +200,17 @@ fn ray_answer(
         .map(|hit| (hit.instance, hit.triangle))
 }
 
-/// Why pixel `(x, y)` differs (see the module documentation).
-fn explain(
+/// Why the answers of a ray pick and an ID buffer at pixel position
+/// `centre` (a pixel's centre, or any sample) differ (see the module
+/// documentation).
+pub fn explain(
     scene: &Scene,
     camera: &Camera,
     size: (u32, u32),
-    (x, y): (u32, u32),
+    centre: DVec2,
     answers: [Answer; 2],
     settings: &RayCastSettings,
 ) -> Cause {
-    let centre = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
     let nearest = nearest_edge(scene, camera, size, centre, &answers);
     if let Some((distance, normal)) = nearest {
         if distance <= OFFSET_PX {
@@ -258,7 +259,8 @@ pub fn compare(
             agreement.ray_covered += ray.is_some() as usize;
             agreement.buffer_covered += ids.is_some() as usize;
             if ray != ids {
-                let cause = explain(scene, camera, size, (x, y), [ray, ids], settings);
+                let at = DVec2::new(centre.0, centre.1);
+                let cause = explain(scene, camera, size, at, [ray, ids], settings);
                 agreement.disagreements.push(Disagreement {
                     x,
                     y,

@@ -15,6 +15,7 @@ use raypick::{Camera, RayCastSettings, Scene};
 use serde::Serialize;
 
 use crate::bench::{repeated_latencies, FULL, QUICK};
+use crate::idbuffer::{explain, Cause};
 use crate::workload::{camera_rays, grid_scene};
 
 /// The frame measured.
@@ -48,9 +49,22 @@ pub struct IdBenchRow {
     /// Bytes the method holds beyond the scene: for picks by rays, the
     /// model's BVH and packets; for frames of the ID buffer, the buffer.
     pub bytes: usize,
-    /// For the 1×1 pass: the share of picks whose (instance, triangle) is
-    /// the ray pick's.
-    pub agreement: Option<f64>,
+    /// For the 1×1 pass: the picks whose (instance, triangle) is not the
+    /// ray pick's, explained ([`explain`]).
+    pub differences: Option<Differences>,
+}
+
+/// Picks where the 1×1 pass and the ray pick differ, by cause.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct Differences {
+    /// Picks compared.
+    pub picks: usize,
+    /// Differences within rounding distance of an edge.
+    pub edges: usize,
+    /// Differences at depth ties.
+    pub depth_ties: usize,
+    /// Differences not explained (a defect).
+    pub unexplained: usize,
 }
 
 /// What [`run`] measured.
@@ -71,17 +85,11 @@ fn pixels(scene: &Scene, camera: &Camera, n: usize) -> Vec<Vec2> {
         .collect()
 }
 
-/// Median and slowest of `runs` timings of `f`, ns.
-fn frame_times(runs: usize, mut f: impl FnMut()) -> (f64, f64) {
-    let mut ns: Vec<f64> = (0..runs)
-        .map(|_| {
-            let start = Instant::now();
-            f();
-            start.elapsed().as_nanos() as f64
-        })
-        .collect();
-    ns.sort_by(f64::total_cmp);
-    (ns[(ns.len() - 1) / 2], ns[ns.len() - 1])
+/// ns `f` takes once.
+fn time_ns(f: impl FnOnce()) -> f64 {
+    let start = Instant::now();
+    f();
+    start.elapsed().as_nanos() as f64
 }
 
 /// Measures every rung, calling `on_row` as each row is measured.
@@ -126,19 +134,26 @@ pub fn run(config: &IdBenchConfig, mut on_row: impl FnMut(&IdBenchRow)) -> IdBen
         let fns: Vec<&dyn Fn(&Vec2) -> bool> = methods.iter().map(|m| m.1).collect();
         let latencies = repeated_latencies(&fns, &at, warmup);
         let harness = latencies[0].0;
-        let agree = at
-            .iter()
-            .filter(|p| {
-                let ray = scene
-                    .cast_ray_bare(&ray_at(p), &rays)
-                    .map(|h| (h.instance, h.triangle));
-                let id = scene
-                    .pick_id(camera, p.x, p.y, w, h, &bare_ids)
-                    .map(|px| (px.instance, px.triangle));
-                ray == id
-            })
-            .count() as f64
-            / at.len().max(1) as f64;
+        // The two picks compared, every difference explained.
+        let mut differ = Differences {
+            picks: at.len(),
+            ..Differences::default()
+        };
+        for p in &at {
+            let ray = scene
+                .cast_ray_bare(&ray_at(p), &rays)
+                .map(|h| (h.instance, h.triangle));
+            let id = scene
+                .pick_id(camera, p.x, p.y, w, h, &bare_ids)
+                .map(|px| (px.instance, px.triangle));
+            if ray != id {
+                match explain(scene, camera, FRAME, p.as_dvec2(), [ray, id], &rays) {
+                    Cause::Edge { .. } => differ.edges += 1,
+                    Cause::DepthTie { .. } => differ.depth_ties += 1,
+                    Cause::Unexplained => differ.unexplained += 1,
+                }
+            }
+        }
         let mut push = |row: IdBenchRow| {
             on_row(&row);
             report.rows.push(row);
@@ -157,7 +172,7 @@ pub fn run(config: &IdBenchConfig, mut on_row: impl FnMut(&IdBenchRow)) -> IdBen
                 } else {
                     0
                 },
-                agreement: name.starts_with("id").then_some(agree),
+                differences: name.starts_with("id").then_some(differ),
             });
         }
         // Frames, alternating: a ray through every pixel centre, and the
@@ -173,13 +188,10 @@ pub fn run(config: &IdBenchConfig, mut on_row: impl FnMut(&IdBenchRow)) -> IdBen
         let mut bytes = 0;
         let (mut ray_ns, mut id_ns) = (Vec::new(), Vec::new());
         for _ in 0..frames {
-            ray_ns.push(frame_times(1, ray_frame).0);
-            id_ns.push(
-                frame_times(1, || {
-                    bytes = black_box(scene.render_ids(camera, w, h, &ids)).bytes()
-                })
-                .0,
-            );
+            ray_ns.push(time_ns(ray_frame));
+            id_ns.push(time_ns(|| {
+                bytes = black_box(scene.render_ids(camera, w, h, &ids)).bytes()
+            }));
         }
         for (name, mut ns, bytes) in [
             ("ray-frame", ray_ns, model.bvh_bytes()),
@@ -195,7 +207,7 @@ pub fn run(config: &IdBenchConfig, mut on_row: impl FnMut(&IdBenchRow)) -> IdBen
                 p99_ns: ns[ns.len() - 1],
                 runs: ns.len(),
                 bytes,
-                agreement: None,
+                differences: None,
             });
         }
     }
@@ -207,7 +219,7 @@ impl IdBenchReport {
     /// to the ray method in the same run.
     pub fn table(&self) -> String {
         let mut s = format!(
-            "| instances | triangles/model | method | per | median | p99 / slowest | × ray | bytes | same triangle as the ray |\n|---:|---:|---|---|---:|---:|---:|---:|---:|\n"
+            "| instances | triangles/model | method | per | median | p99 / slowest | × ray | bytes | differ from the ray (edge / tie / unexplained) |\n|---:|---:|---|---|---:|---:|---:|---:|---|\n"
         );
         let time = |ns: f64| {
             if ns >= 1e6 {
@@ -248,8 +260,14 @@ impl IdBenchReport {
                 } else {
                     "-".into()
                 },
-                r.agreement
-                    .map_or("-".into(), |a| format!("{:.2} %", a * 100.0)),
+                r.differences.map_or("-".into(), |d| format!(
+                    "{} of {} ({} / {} / {})",
+                    d.edges + d.depth_ties + d.unexplained,
+                    d.picks,
+                    d.edges,
+                    d.depth_ties,
+                    d.unexplained
+                )),
             );
         }
         s += &format!(
