@@ -85,6 +85,9 @@ fn pixels(scene: &Scene, camera: &Camera, n: usize) -> Vec<Vec2> {
         .collect()
 }
 
+/// A pick at a pixel position, timed by the bench.
+type Pick<'a> = dyn Fn(&Vec2) -> bool + 'a;
+
 /// ns `f` takes once.
 fn time_ns(f: impl FnOnce()) -> f64 {
     let start = Instant::now();
@@ -124,14 +127,14 @@ pub fn run(config: &IdBenchConfig, mut on_row: impl FnMut(&IdBenchRow)) -> IdBen
         };
         let id_bare =
             |p: &Vec2| black_box(scene.pick_id(camera, p.x, p.y, w, h, &bare_ids)).is_some();
-        let methods: [(&'static str, &dyn Fn(&Vec2) -> bool); 5] = [
+        let methods: [(&'static str, &Pick); 5] = [
             ("", &empty),
             ("ray-pick", &ray_pick),
             ("ray-pick-bare", &ray_bare),
             ("id-1x1", &id_pick),
             ("id-1x1-bare", &id_bare),
         ];
-        let fns: Vec<&dyn Fn(&Vec2) -> bool> = methods.iter().map(|m| m.1).collect();
+        let fns: Vec<&Pick> = methods.iter().map(|m| m.1).collect();
         let latencies = repeated_latencies(&fns, &at, warmup);
         let harness = latencies[0].0;
         // The two picks compared, every difference explained.
@@ -218,8 +221,8 @@ impl IdBenchReport {
     /// The Markdown table: every row, with each pick's and frame's ratio
     /// to the ray method in the same run.
     pub fn table(&self) -> String {
-        let mut s = format!(
-            "| instances | triangles/model | method | per | median | p99 / slowest | × ray | bytes | differ from the ray (edge / tie / unexplained) |\n|---:|---:|---|---|---:|---:|---:|---:|---|\n"
+        let mut s = String::from(
+            "| instances | triangles/model | method | per | median | p99 / slowest | × ray | bytes | differ from the ray (edge / tie / unexplained) |\n|---:|---:|---|---|---:|---:|---:|---:|---|\n",
         );
         let time = |ns: f64| {
             if ns >= 1e6 {

@@ -130,7 +130,7 @@ fn a_thin_object_shows_only_where_it_covers_a_centre_and_a_multisampled_colour_r
         agreement.disagreements.len(),
         agreement.edges()
     );
-    assert!(shown >= 1 && shown < 20, "{shown}");
+    assert!((1..20).contains(&shown), "{shown}");
     assert_eq!(agreement.unexplained(), 0);
     let palette = Palette::new(&scene, ColorCode::new(64, 3, 16).unwrap()).unwrap();
     let fine = scene.render_ids(&camera, W * 4, H * 4, &s.with_barycentrics(false));

@@ -19,6 +19,27 @@
 //!   object a spaced 8-bit RGB(A) colour, read back with a tolerance, with
 //!   the interpolation at edges of a multisampled read.
 //!
+//! ```
+//! use raypick::glam::Vec3;
+//! use raypick::idbuffer::{IdBufferSettings, Rect};
+//! use raypick::{default_scene, Camera, Projection};
+//!
+//! let scene = default_scene();
+//! let camera = Camera::look_at(Vec3::new(0.0, 2.0, 12.0), Vec3::new(0.0, 0.7, 0.0), Vec3::Y,
+//!     Projection::Perspective { fov_y: 0.8 })?;
+//! let settings = IdBufferSettings::default();
+//! // One pick: the 1×1 pass at the mouse, completed to the ray pick's hit.
+//! let pixel = scene.pick_id(&camera, 400.5, 300.5, 800, 600, &settings).expect("a teapot");
+//! let ray = camera.ray_through_pixel(400.5, 300.5, 800, 600);
+//! let hit = pixel.ray_hit(&scene, &ray).and_then(|r| scene.complete_hit(&r)).expect("live");
+//! assert_eq!((hit.instance, hit.triangle), (pixel.instance, pixel.triangle));
+//! // A hover map, and the instances visible in a rectangle of it.
+//! let frame = scene.render_ids(&camera, 800, 600, &settings);
+//! assert_eq!(frame.get(400, 300), Some(pixel));
+//! assert!(frame.instances_in(Rect::new(300, 200, 500, 400)).contains(&pixel.instance));
+//! # Ok::<(), raypick::CameraError>(())
+//! ```
+//!
 //! # Conventions
 //!
 //! Pixels as [`Camera::ray_through_pixel`](crate::Camera::ray_through_pixel)

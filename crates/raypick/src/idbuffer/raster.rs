@@ -76,15 +76,15 @@ impl Setup {
     #[inline]
     pub fn sample(&self, x: f64, y: f64, near: f64) -> Option<Fragment> {
         let e = self.edges.map(|e| e.x * x + e.y * y + e.z);
-        for k in 0..3 {
-            if !(e[k] > 0.0 || (e[k] == 0.0 && self.owns[k])) {
+        for (e, owns) in e.iter().zip(self.owns) {
+            if !(*e > 0.0 || (*e == 0.0 && owns)) {
                 return None;
             }
         }
         // All ≥ 0: the sum is positive unless all are zero (a degenerate
         // sample), and then the point is not in front.
         let sum = e[0] + e[1] + e[2];
-        if !(sum > 0.0) {
+        if sum <= 0.0 {
             return None;
         }
         let weights = e.map(|e| e / sum);
