@@ -7,6 +7,8 @@ use std::io::Write;
 use clap::Args;
 use raypick_eval::bench::{run as measure, BenchConfig};
 
+use crate::report::{measured, write_table};
+
 /// `raypick bench` arguments.
 #[derive(Args)]
 pub struct BenchArgs {
@@ -23,23 +25,9 @@ pub struct BenchArgs {
 
 /// Runs `bench`.
 pub fn run(args: &BenchArgs, out: &mut impl Write) -> Result<(), String> {
-    let io = crate::io_error;
-    let mut written = Ok(());
-    let report = measure(&BenchConfig { quick: args.quick }, |row| {
-        if args.json && written.is_ok() {
-            written = serde_json::to_string(row)
-                .map_err(|e| e.to_string())
-                .and_then(|line| writeln!(out, "{line}").map_err(io));
-        }
-    });
-    written?;
-    let table = report.table();
-    if !args.json {
-        write!(out, "{table}").map_err(io)?;
-    }
-    std::fs::create_dir_all(&args.out_dir)
-        .map_err(|e| format!("{}: {e}", args.out_dir.display()))?;
-    let md = args.out_dir.join("bench.md");
-    std::fs::write(&md, &table).map_err(|e| format!("{}: {e}", md.display()))?;
+    let report = measured(args.json, out, |on_row| {
+        measure(&BenchConfig { quick: args.quick }, on_row)
+    })?;
+    write_table(args.json, out, &report.table(), &args.out_dir, "bench.md")?;
     report.write_chart(&args.out_dir.join("bench.svg"))
 }

@@ -16,6 +16,7 @@ use serde::Serialize;
 use crate::args::SceneArg;
 use crate::pick::CameraArgs;
 use crate::render::{write_png, Panel};
+use crate::report::{measured, write_table};
 
 /// `raypick idbuffer` arguments.
 #[derive(Args)]
@@ -159,24 +160,16 @@ pub fn run(args: &IdBufferArgs, out: &mut impl Write) -> Result<(), String> {
 
 /// `--bench`.
 fn bench(args: &IdBufferArgs, out: &mut impl Write) -> Result<(), String> {
-    let io = crate::io_error;
-    let mut written = Ok(());
-    let report = measure(&IdBenchConfig { quick: args.quick }, |row| {
-        if args.json && written.is_ok() {
-            written = serde_json::to_string(row)
-                .map_err(|e| e.to_string())
-                .and_then(|line| writeln!(out, "{line}").map_err(io));
-        }
-    });
-    written?;
-    let table = report.table();
-    if !args.json {
-        write!(out, "{table}").map_err(io)?;
-    }
-    std::fs::create_dir_all(&args.out_dir)
-        .map_err(|e| format!("{}: {e}", args.out_dir.display()))?;
-    let md = args.out_dir.join("idbuffer_bench.md");
-    std::fs::write(&md, &table).map_err(|e| format!("{}: {e}", md.display()))
+    let report = measured(args.json, out, |on_row| {
+        measure(&IdBenchConfig { quick: args.quick }, on_row)
+    })?;
+    write_table(
+        args.json,
+        out,
+        &report.table(),
+        &args.out_dir,
+        "idbuffer_bench.md",
+    )
 }
 
 #[cfg(test)]

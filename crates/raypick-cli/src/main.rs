@@ -13,6 +13,7 @@ mod idbuffer_cmd;
 mod json;
 mod pick;
 mod render;
+mod report;
 mod scene_cmd;
 mod tangents;
 

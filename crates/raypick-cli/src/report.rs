@@ -1,0 +1,43 @@
+//! How the measuring subcommands report: rows as JSON lines while they are
+//! measured (`--json`), then the table, printed and written to a file.
+
+use std::io::Write;
+use std::path::Path;
+
+use serde::Serialize;
+
+/// Runs `measure`, which reports each row as it is measured; with `json`,
+/// each row goes to `out` as a JSON line. The first error writing stops the
+/// lines and is returned after the measurement.
+pub fn measured<R: Serialize, T>(
+    json: bool,
+    out: &mut impl Write,
+    measure: impl FnOnce(&mut dyn FnMut(&R)) -> T,
+) -> Result<T, String> {
+    let mut written = Ok(());
+    let report = measure(&mut |row: &R| {
+        if json && written.is_ok() {
+            written = serde_json::to_string(row)
+                .map_err(|e| e.to_string())
+                .and_then(|line| writeln!(out, "{line}").map_err(crate::io_error));
+        }
+    });
+    written.map(|()| report)
+}
+
+/// Prints `table` on `out` (unless `json`: the rows were the output) and
+/// writes it to `dir/name`, making `dir` if needed.
+pub fn write_table(
+    json: bool,
+    out: &mut impl Write,
+    table: &str,
+    dir: &Path,
+    name: &str,
+) -> Result<(), String> {
+    if !json {
+        write!(out, "{table}").map_err(crate::io_error)?;
+    }
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let path = dir.join(name);
+    std::fs::write(&path, table).map_err(|e| format!("{}: {e}", path.display()))
+}
