@@ -233,7 +233,7 @@ impl<'a> IdBufferSettings<'a> {
     }
 
     /// The near plane as the rasteriser tests it (never negative or NaN).
-    fn near(&self) -> f64 {
+    fn near_plane(&self) -> f64 {
         if self.near > 0.0 {
             self.near as f64
         } else {

@@ -105,7 +105,7 @@ impl Scene {
         if scissor.is_empty() {
             return buffer;
         }
-        let near = settings.near();
+        let near = settings.near_plane();
         let cull = settings.backfaces == Backfaces::Cull;
         let mut corners: Vec<Corner> = Vec::new();
         for (id, inst) in self.instances() {

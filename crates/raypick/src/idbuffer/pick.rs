@@ -50,7 +50,7 @@ impl Scene {
         let screen = Screen::new(camera, width, height)?;
         let sample = DVec2::new(x as f64, y as f64);
         let ray = screen.world_ray(sample.x, sample.y)?;
-        let near = settings.near();
+        let near = settings.near_plane();
         let cull = settings.backfaces == Backfaces::Cull;
         let (origin, direction) = (Vec3A::from(ray.origin), Vec3A::from(ray.direction));
         let top = self.top_level();
