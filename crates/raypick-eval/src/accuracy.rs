@@ -61,7 +61,7 @@ pub enum Method {
     /// f32), its point from the pass's barycentrics.
     IdBuffer1x1,
     /// One whole [`IMAGE`]-sized ID buffer ([`Scene::render_ids`]) per pick
-    /// (the seed's "draw the index image when the user clicks"), read at
+    /// (draw the index image when the user clicks, as editors may), read at
     /// the pixel holding the ray's position: its point is the one at that
     /// pixel's centre, up to half a pixel from the ray's.
     IdBufferFrame,

@@ -1,4 +1,4 @@
-//! The seed's colour-index picking: ids as spaced 8-bit colours read back
+//! Colour-index picking: ids as spaced 8-bit colours read back
 //! with a tolerance, against its own description (a scan of the list of
 //! colours) and against the ID buffer's exact ids; what spacing protects
 //! against when edges are interpolated (a 4×4-multisampled read), and what
@@ -10,7 +10,7 @@ use raypick::idbuffer::{IdBuffer, IdBufferSettings};
 use raypick::{Camera, InstanceId, Mesh, Model, Projection, Scene};
 use raypick_eval::rng::Rng;
 
-/// The seed's look-up, literally: go through the list of colour indices and
+/// The method's look-up, literally: go through the list of colour indices and
 /// return the first within the tolerance in every channel.
 fn scan(palette: &Palette, scene: &Scene, color: Rgba) -> Option<InstanceId> {
     let code = palette.code();
@@ -47,7 +47,7 @@ fn squares(n: usize) -> Scene {
 }
 
 #[test]
-fn capacities_are_the_seed_s_counts_and_more_objects_than_ids_are_refused() {
+fn capacities_are_two_to_the_24_or_32_less_the_background_and_more_objects_are_refused() {
     // 2^24 with RGB and 2^32 with alpha, less the background.
     assert_eq!(ColorCode::RGB24.capacity(), (1 << 24) - 1);
     assert_eq!(ColorCode::RGBA32.capacity(), (1u64 << 32) - 1);
@@ -78,7 +78,7 @@ fn capacities_are_the_seed_s_counts_and_more_objects_than_ids_are_refused() {
 }
 
 #[test]
-fn the_tolerance_look_up_is_the_seed_s_scan_of_the_list() {
+fn the_tolerance_look_up_is_a_scan_of_the_colour_list() {
     // Oracle: the literal scan. Colours near every palette colour (within
     // and just beyond the tolerance) and random colours.
     let scene = squares(40);

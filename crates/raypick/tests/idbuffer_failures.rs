@@ -81,7 +81,7 @@ fn a_thin_object_shows_only_where_it_covers_a_centre_and_a_multisampled_colour_r
     // centre of only a few: the ID buffer shows it there, and so do rays
     // through the centres (the same pixels, up to rounding at its edges).
     // A 4×4-multisampled colour read gives it at most a share of 1 or 2
-    // samples of 16 in any pixel, and the seed's look-up never names it.
+    // samples of 16 in any pixel, and the tolerance look-up never names it.
     let camera = front_camera();
     let p = pixel_size();
     let along = Vec3::new(1.0, 0.7, 0.0).normalize();

@@ -1,4 +1,5 @@
-//! Picking by colour index as the seed describes it: every object gets a
+//! Picking by colour index (Hanrahan and Haeberli, "Direct WYSIWYG
+//! Painting and Texturing on 3D Shapes", SIGGRAPH 1990): every object gets a
 //! colour that is only an identifier, the scene is drawn flat in those
 //! colours into an 8-bit RGB(A) image, and the pixel under the mouse is
 //! looked up in the list of colours "within a small tolerance".
@@ -148,7 +149,8 @@ impl ColorCode {
     }
 
     /// The object whose colour is within the tolerance of `color` in every
-    /// channel, the seed's look-up: `None` for the background or a colour
+    /// channel (the colour list scanned for one within the tolerance):
+    /// `None` for the background or a colour
     /// near no level. Since `2·tolerance < step`, at most one colour
     /// qualifies, so rounding each channel to its nearest level finds the
     /// one a scan of the list would.
@@ -289,7 +291,7 @@ impl ColorImage {
 }
 
 impl Scene {
-    /// The seed's colour-index image of `camera`'s `width × height` view:
+    /// The colour-index image of `camera`'s `width × height` view:
     /// the ID buffer drawn at `samples × samples` samples per pixel (without
     /// barycentrics: 16 bytes a sample while drawing) and resolved through
     /// `palette` ([`ColorImage::resolve`]). Read it back with

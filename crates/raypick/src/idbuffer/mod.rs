@@ -15,7 +15,7 @@
 //! - [`PixelHit::ray_hit`] turns a pixel with barycentrics into the
 //!   [`RayHit`](crate::RayHit) a ray pick gives, and
 //!   [`Scene::complete_hit`](crate::Scene::complete_hit) into the full [`Hit`](crate::Hit).
-//! - [`color`] is the colour-index method as the seed describes it: each
+//! - [`color`] is the colour-index method with 8-bit colours: each
 //!   object a spaced 8-bit RGB(A) colour, read back with a tolerance, with
 //!   the interpolation at edges of a multisampled read.
 //!
