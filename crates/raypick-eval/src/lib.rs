@@ -13,6 +13,8 @@ pub mod chart;
 pub mod crosscheck;
 #[cfg(feature = "embree")]
 pub mod embree;
+pub mod idbuffer;
+pub mod idbuffer_bench;
 pub mod meshes;
 pub mod models;
 pub mod oracle;

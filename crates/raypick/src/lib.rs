@@ -49,6 +49,7 @@ mod camera;
 mod default_scene;
 pub mod hit;
 mod isa;
+pub mod idbuffer;
 pub mod kernel;
 pub mod load;
 mod mesh;
