@@ -1,8 +1,6 @@
-//! Cameras: perspective and orthographic, from `look_at` and from glam's
-//! matrices (glam 0.34 `camera::rh::view::look_at_mat4` with
-//! `camera::rh::proj::{directx, opengl}::{perspective, orthographic}`, the
-//! former `Mat4::look_at_rh` / `perspective_rh` / `orthographic_rh`, NDC z in
-//! [0, 1] and [−1, 1]).
+//! Cameras: perspective and orthographic, from `look_at` and from
+//! projection matrices (the OpenGL and DirectX right-handed matrices of
+//! `support/projections.rs`, NDC z in [−1, 1] and [0, 1]).
 //!
 //! Oracles: the round trip (a point on the ray through pixel (x, y), and the
 //! hit point of a real pick, project back onto (x, y) within 1e-3 px); the
@@ -10,7 +8,9 @@
 //! ndc.y·tan(fov/2), −1)` with `ndc = (2x/w − 1, 1 − 2y/h)`: centres at +0.5,
 //! y down); and the two constructions of one camera against each other.
 
-use glam::camera::rh::{proj, view::look_at_mat4};
+#[path = "support/projections.rs"]
+mod projections;
+use projections::{dx, gl, look_at};
 use glam::{Affine3A, Mat4, Vec2, Vec3};
 use raypick::{Camera, CameraError, Model, Projection, Ray, RayCastSettings, Scene};
 use raypick_eval::meshes::icosphere;
@@ -32,16 +32,16 @@ fn camera_pair(rng: &mut Rng, perspective: bool) -> (Camera, Camera, u32, u32) {
     let (eye, target, up) = pose(rng);
     let (w, h) = (200 + rng.below(1800) as u32, 200 + rng.below(1000) as u32);
     let aspect = w as f32 / h as f32;
-    let view = look_at_mat4(eye, target, up);
+    let view = look_at(eye, target, up);
     let directx = rng.f32() < 0.5;
     let (projection, matrix) = if perspective {
         let fov_y = rng.range(0.2, 2.5);
         (
             Projection::Perspective { fov_y },
             if directx {
-                proj::directx::perspective(fov_y, aspect, 0.05, 500.0)
+                dx::perspective(fov_y, aspect, 0.05, 500.0)
             } else {
-                proj::opengl::perspective(fov_y, aspect, 0.05, 500.0)
+                gl::perspective(fov_y, aspect, 0.05, 500.0)
             },
         )
     } else {
@@ -50,9 +50,9 @@ fn camera_pair(rng: &mut Rng, perspective: bool) -> (Camera, Camera, u32, u32) {
         (
             Projection::Orthographic { height },
             if directx {
-                proj::directx::orthographic(-hw, hw, -hh, hh, 0.1, 1000.0)
+                dx::orthographic(-hw, hw, -hh, hh, 0.1, 1000.0)
             } else {
-                proj::opengl::orthographic(-hw, hw, -hh, hh, 0.1, 1000.0)
+                gl::orthographic(-hw, hw, -hh, hh, 0.1, 1000.0)
             },
         )
     };
@@ -304,8 +304,8 @@ fn regression_an_orthographic_camera_from_matrices_picks_what_is_near_it() {
     // units in front here), so an object 5 units in front was never picked.
     // Oracle: the look_at camera of the same view picks it.
     let eye = Vec3::new(0.0, 0.0, 5.0);
-    let view = look_at_mat4(eye, Vec3::ZERO, Vec3::Y);
-    let matrix = proj::directx::orthographic(-2.0, 2.0, -2.0, 2.0, 0.1, 1000.0);
+    let view = look_at(eye, Vec3::ZERO, Vec3::Y);
+    let matrix = dx::orthographic(-2.0, 2.0, -2.0, 2.0, 0.1, 1000.0);
     let from_matrices = Camera::from_matrices(view, matrix).expect("camera");
     let look_at = Camera::look_at(
         eye,

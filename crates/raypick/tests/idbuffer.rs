@@ -4,7 +4,9 @@
 //! around the eye for gaps, ray picks (through `cast_ray_all` and a view
 //! depth filter for the near plane) for faces, masks and completed hits.
 
-use glam::camera::rh::{proj, view::look_at_mat4};
+#[path = "support/projections.rs"]
+mod projections;
+use projections::{dx, gl, look_at, vulkan};
 use glam::{Affine3A, DVec2, Quat, Vec3};
 use raypick::idbuffer::{IdBuffer, IdBufferSettings, PixelHit, Rect};
 use raypick::{
@@ -141,7 +143,7 @@ fn every_glam_projection_draws_the_image_of_its_fov_or_height_camera() {
     let (eye, target) = (Vec3::new(2.0, 3.0, 7.0), Vec3::new(0.0, 0.6, 0.0));
     let (w, h) = (320u32, 240u32);
     let aspect = w as f32 / h as f32;
-    let view = look_at_mat4(eye, target, Vec3::Y);
+    let view = look_at(eye, target, Vec3::Y);
     let settings = IdBufferSettings::default().with_backfaces(Backfaces::Cull);
     let fov = look(eye, target, Projection::Perspective { fov_y: 0.8 });
     let ortho = look(eye, target, Projection::Orthographic { height: 6.0 });
@@ -149,37 +151,37 @@ fn every_glam_projection_draws_the_image_of_its_fov_or_height_camera() {
         (
             "opengl",
             &fov,
-            proj::opengl::perspective(0.8, aspect, 0.1, 100.0),
+            gl::perspective(0.8, aspect, 0.1, 100.0),
             false,
         ),
         (
             "directx",
             &fov,
-            proj::directx::perspective(0.8, aspect, 0.1, 100.0),
+            dx::perspective(0.8, aspect, 0.1, 100.0),
             false,
         ),
         (
             "infinite reverse-z",
             &fov,
-            proj::directx::perspective_infinite_reverse(0.8, aspect, 0.1),
+            dx::perspective_infinite_reverse(0.8, aspect, 0.1),
             false,
         ),
         (
             "vulkan, y down",
             &fov,
-            proj::vulkan::perspective_infinite(0.8, aspect, 0.1),
+            vulkan::perspective_infinite(0.8, aspect, 0.1),
             true,
         ),
         (
             "opengl ortho",
             &ortho,
-            proj::opengl::orthographic(-4.0, 4.0, -3.0, 3.0, 0.1, 100.0),
+            gl::orthographic(-4.0, 4.0, -3.0, 3.0, 0.1, 100.0),
             false,
         ),
         (
             "directx ortho, reversed depth",
             &ortho,
-            proj::directx::orthographic(-4.0, 4.0, -3.0, 3.0, 100.0, 0.1),
+            dx::orthographic(-4.0, 4.0, -3.0, 3.0, 100.0, 0.1),
             false,
         ),
     ];

@@ -289,33 +289,37 @@ impl Screen {
 }
 
 #[cfg(test)]
+#[path = "../../tests/support/projections.rs"]
+mod projections;
+
+#[cfg(test)]
 mod tests {
+    use super::projections::{dx, gl, look_at, vulkan};
     use super::*;
-    use glam::camera::rh::{proj, view::look_at_mat4};
     use glam::{Mat4, Vec3};
 
     fn cameras() -> Vec<(&'static str, Camera)> {
         let (eye, target, up) = (Vec3::new(1.0, 2.0, 6.0), Vec3::new(0.0, 0.5, 0.0), Vec3::Y);
-        let view = look_at_mat4(eye, target, up);
+        let view = look_at(eye, target, up);
         let aspect = 4.0 / 3.0;
         let matrices: [(&str, Mat4); 6] = [
-            ("gl", proj::opengl::perspective(0.8, aspect, 0.1, 100.0)),
-            ("dx", proj::directx::perspective(0.8, aspect, 0.1, 100.0)),
+            ("gl", gl::perspective(0.8, aspect, 0.1, 100.0)),
+            ("dx", dx::perspective(0.8, aspect, 0.1, 100.0)),
             (
                 "reverse-z infinite",
-                proj::directx::perspective_infinite_reverse(0.8, aspect, 0.1),
+                dx::perspective_infinite_reverse(0.8, aspect, 0.1),
             ),
             (
                 "vulkan infinite, y down",
-                proj::vulkan::perspective_infinite(0.8, aspect, 0.1),
+                vulkan::perspective_infinite(0.8, aspect, 0.1),
             ),
             (
                 "gl ortho",
-                proj::opengl::orthographic(-4.0, 4.0, -3.0, 3.0, 0.1, 100.0),
+                gl::orthographic(-4.0, 4.0, -3.0, 3.0, 0.1, 100.0),
             ),
             (
                 "dx ortho reversed depth",
-                proj::directx::orthographic(-4.0, 4.0, -3.0, 3.0, 100.0, 0.1),
+                dx::orthographic(-4.0, 4.0, -3.0, 3.0, 100.0, 0.1),
             ),
         ];
         let mut all = vec![
