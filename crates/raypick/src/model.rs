@@ -213,8 +213,8 @@ impl Model {
     /// reads ([`Scene::cast_ray`]'s world point, UV and frame): the
     /// triangle's index entry now, and each corner's normal, UV and tangent
     /// as prefetches, so that these loads overlap the rest of the traversal
-    /// instead of following it one after the other (a few per cent faster
-    /// full picks on large models, ARCHITECTURE.md). Tangents not yet
+    /// instead of following it one after the other (ARCHITECTURE.md gives
+    /// the gain on large models). Tangents not yet
     /// generated are not generated here. An index out of range does nothing.
     /// Returns the number of attribute lines asked for (for the tests).
     ///
@@ -307,8 +307,7 @@ impl Model {
     ) -> ControlFlow<()> {
         let packets = &self.packets;
         // A leaf's first packet and the next lines: a whole packet, and the
-        // start of the next for leaves of more than four (0, 2 or 3 lines
-        // were no faster).
+        // start of the next for leaves of more than four.
         self.bvh.traverse_in::<I>(
             box_ray,
             t_min,

@@ -25,7 +25,8 @@ pub enum BvhPreset {
     VeryFast,
     /// obvhs `fast_build`.
     Fast,
-    /// obvhs `medium_build`: the default (see README for the measurement).
+    /// obvhs `medium_build`: the default, the best pick time per build
+    /// time on the bench ladder (docs/benchmarks.md).
     #[default]
     Medium,
     /// obvhs `slow_build` (spatial pre-splits).
@@ -94,9 +95,9 @@ pub(crate) fn tie_broken(b: ObvhsAabb, index: usize) -> ObvhsAabb {
 /// ask for them, PLOC, reinsertion, collapse), built from the triangles'
 /// boxes grown by [`tie_broken`] so that regular strips of equal triangles
 /// do not build in quadratic time. The preset's leaf size stands (obvhs
-/// merges leaves while a triangle test costs less than 3 node visits): with
-/// the 4-wide packet kernels, smaller leaves (a cost of 2 or 1.5) measured
-/// no faster per pick and take more nodes. `primitive_indices` name
+/// merges leaves while a triangle test costs less than 3 node visits):
+/// with the 4-wide packet kernels, smaller leaves are no faster per pick
+/// and take more nodes. `primitive_indices` name
 /// triangles (a split triangle appears in several leaves).
 pub(crate) fn build_triangles(triangles: &[Triangle], preset: BvhPreset) -> Bvh2 {
     let params = preset.params();

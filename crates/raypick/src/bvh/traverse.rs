@@ -9,14 +9,12 @@ use super::slab::{BoxRay, BoxRays, ChildBoxes};
 use super::wide::{Bvh, Node};
 use crate::isa::{self, Isa, PerIsa};
 
-/// x86-64.
 /// Asks the cache for the `lines` 64-byte lines from `start` without
 /// waiting: the traversal names every child it will visit before it visits
 /// the first, so their loads overlap instead of queueing. A fixed count of
-/// lines from a pointer, with no loop and no bounds check (callgrind: the
-/// slice-walking version cost 386 instructions per pick on a 1e5-triangle
-/// model, this one ~150). A hint: no effect on results whatever the
-/// address (a pointer past the end is never dereferenced), and a no-op off
+/// lines from a pointer, with no bounds check, so that the hint costs a few
+/// instructions. A hint: no effect on results whatever the address (a
+/// pointer past the end is never dereferenced), and a no-op off x86-64.
 #[inline(always)]
 pub(crate) fn prefetch<T>(start: *const T, lines: usize) {
     #[cfg(target_arch = "x86_64")]
@@ -30,9 +28,9 @@ pub(crate) fn prefetch<T>(start: *const T, lines: usize) {
     let _ = (start, lines);
 }
 
-/// The size from which a tree's traversal prefetches: this machine's L2 per
-/// core (2 MB), between the sizes measured faster without (0.5 MB) and with
-/// (5 MB) prefetching.
+/// The size from which a tree's traversal prefetches: about one core's L2
+/// (2 MB). Below it the tree stays in cache and the hints only cost
+/// instructions (ARCHITECTURE.md gives the sizes that settled it).
 pub(crate) const PREFETCH_BYTES: usize = 2 << 20;
 
 /// A child waiting on the traversal stack with its entry distance.
@@ -152,8 +150,8 @@ impl<const C: usize> Bvh<C> {
     ) -> ControlFlow<()> {
         let nodes = &self.nodes;
         let ray = L::new(ray, t_min);
-        // Left uninitialised (zeroing it cost more than a node test per
-        // traversal, callgrind). Bound: `stack_bound ≤ INLINE`
+        // Left uninitialised (zeroing it costs more than a node test per
+        // traversal). Bound: `stack_bound ≤ INLINE`
         // for trees up to 31 levels of 4-wide nodes (13 of 8-wide), else on
         // the heap.
         const INLINE: usize = 96;

@@ -160,9 +160,8 @@ impl<const C: usize> Bvh<C> {
     /// An inner child whose subtree covers at most `merge_up_to` slots, one
     /// contiguous range of them, becomes a single leaf over that range
     /// instead of a node of its own. Under a full parent the greedy collapse
-    /// leaves such small subtrees behind as nodes of two or three leaves
-    /// (41 % of a 1e5-triangle model's nodes had two); a few more packet
-    /// tests cost less than visiting them (README).
+    /// leaves such small subtrees behind as nodes of two or three leaves; a
+    /// few more packet tests cost less than visiting them.
     pub(crate) fn collapse(bvh: &Bvh2, merge_up_to: u32) -> Self {
         Self::collapse_with_lanes(bvh, merge_up_to).0
     }
@@ -253,11 +252,8 @@ impl<const C: usize> Bvh<C> {
     }
 
     /// Prefetches children only when the nodes and `leaf_bytes` (what the
-    /// leaves lead to) come to at least [`PREFETCH_BYTES`]. Measured per pick
-    /// without any prefetch, with 4-wide nodes: 2 % faster on a
-    /// 1e3-triangle model (53 KB) and on 100 instances of a 1e4-triangle one
-    /// (0.57 MB), 8–9 % slower on 1e5- and 1e6-triangle models (5–50 MB);
-    /// with 8-wide nodes and the pointer prefetch, 5 % slower on those two.
+    /// leaves lead to) come to at least [`PREFETCH_BYTES`]: trees that fit
+    /// in cache are faster without the hints, larger ones with them.
     pub(crate) fn prefetch_when(mut self, leaf_bytes: usize) -> Self {
         self.prefetch = self.bytes() + leaf_bytes >= PREFETCH_BYTES;
         self

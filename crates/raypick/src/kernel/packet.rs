@@ -272,8 +272,8 @@ pub(crate) fn watertight_packet<P: Packed>(
 ) -> PacketHits<P::Lanes> {
     let origin = repeat::<P::Lanes>(&ray.origin);
     let shear = repeat::<P::Lanes>(&ray.shear);
-    // Three calls, not `map` (array `map` is not inlined here, callgrind: a
-    // third of the kernel's instructions), and a function, not a closure
+    // Three calls, not `map` (array `map` is not inlined here, and its call
+    // would dominate the kernel), and a function, not a closure
     // (see `crate::isa`).
     let [a, b, c] = [
         sheared(packet, 0, ray.axes, &origin, &shear),

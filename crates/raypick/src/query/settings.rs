@@ -23,7 +23,7 @@ pub enum Kernel {
     MollerTrumbore,
     /// Woop–Benthin–Wald with the f64 fallback: never leaks between
     /// triangles sharing an edge. The default: a missed click on an edge is a
-    /// visible bug, and it costs little more per pick (README figures).
+    /// visible bug, and it costs little more per pick (docs/benchmarks.md).
     #[default]
     Watertight,
 }
