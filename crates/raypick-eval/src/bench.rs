@@ -14,7 +14,7 @@ use serde::Serialize;
 
 use crate::chart::{log_log, Labels, Series};
 use crate::view_space::{pick_view_space, ViewSpaceFlavour};
-use crate::workload::{camera_rays, grid_scene, Workload};
+use crate::workload::{grid_scene, RaySet, Workload};
 
 /// One measured (rung, method).
 #[derive(Serialize, Clone, Debug)]
@@ -25,6 +25,11 @@ pub struct Row {
     pub triangles: usize,
     /// The method measured (`raypick-watertight`, `embree`, ...).
     pub method: &'static str,
+    /// The ray set measured ([`RaySet::name`]: `aimed`, `framing`,
+    /// `incoherent`).
+    pub rays: &'static str,
+    /// The fraction of the set's rays that hit something (raypick's answer).
+    pub hit_fraction: f64,
     /// Median latency of one pick, ns.
     pub median_ns: f64,
     /// 99th percentile latency, ns.
@@ -205,36 +210,63 @@ fn methods(w: &Workload) -> Vec<Method<'_>> {
         view("view-relative", ViewSpaceFlavour::CameraRelative),
     ];
     #[cfg(feature = "embree")]
-    if let Ok(embree) =
-        crate::embree::EmbreeScene::try_new(&w.scene, crate::embree::EmbreeQuality::Medium)
     {
-        let b = embree.build_time();
-        let build_ms = (b.models + b.top).as_secs_f64() * 1e3;
-        let bytes_per_triangle = embree.bytes().map_or(f64::NAN, |b| b as f64 / tris);
-        let embree = std::rc::Rc::new(embree);
-        let bare = embree.clone();
-        methods.push(Method {
-            name: "embree",
+        use crate::embree::EmbreeLayout;
+        // One-instance scenes are also measured flat, as an Embree user
+        // picking one mesh builds them.
+        let mut layouts = vec![(EmbreeLayout::Instanced, ["embree", "embree-hit"])];
+        if w.scene.instances().count() == 1 {
+            layouts.push((EmbreeLayout::Flat, ["embree-flat", "embree-flat-hit"]));
+        }
+        for (layout, names) in layouts {
+            methods.extend(embree_methods(w, layout, names, tris));
+        }
+    }
+    methods
+}
+
+/// Embree's bare answer and that answer completed into the same `Hit` as
+/// ours (point, normals, UV, frame): like with like. None when Embree
+/// cannot build the scene.
+#[cfg(feature = "embree")]
+fn embree_methods<'a>(
+    w: &'a Workload,
+    layout: crate::embree::EmbreeLayout,
+    [bare_name, hit_name]: [&'static str; 2],
+    tris: f64,
+) -> Vec<Method<'a>> {
+    let Ok(embree) = crate::embree::EmbreeScene::try_new_with(
+        &w.scene,
+        crate::embree::EmbreeQuality::Medium,
+        layout,
+    ) else {
+        return Vec::new();
+    };
+    let b = embree.build_time();
+    let build_ms = (b.models + b.top).as_secs_f64() * 1e3;
+    let bytes_per_triangle = embree.bytes().map_or(f64::NAN, |b| b as f64 / tris);
+    let embree = std::rc::Rc::new(embree);
+    let bare = embree.clone();
+    vec![
+        Method {
+            name: bare_name,
             pick: Box::new(move |r: &Ray| {
                 black_box(bare.cast_ray(r, 0.0, f32::INFINITY)).is_some()
             }),
             build_ms,
             bytes_per_triangle,
             brute_force: false,
-        });
-        // Embree's answer completed into the same `Hit` as ours (point,
-        // normals, UV, frame): like with like.
-        methods.push(Method {
-            name: "embree-hit",
+        },
+        Method {
+            name: hit_name,
             pick: Box::new(move |r: &Ray| {
                 black_box(embree.cast_ray_hit(&w.scene, r, 0.0, f32::INFINITY)).is_some()
             }),
             build_ms,
             bytes_per_triangle,
             brute_force: false,
-        });
-    }
-    methods
+        },
+    ]
 }
 
 /// Which ladder [`run`] measures.
@@ -280,40 +312,54 @@ pub fn run(config: &BenchConfig, mut on_row: impl FnMut(&Row)) -> BenchReport {
     let mut report = BenchReport::default();
     for &(instances, triangles) in ladder {
         let w = grid_scene(instances, triangles, 1);
-        let rays = camera_rays(&w.scene, &w.camera, picks, 2);
         let tris = w.scene.models()[0].mesh().triangles().len();
         let methods = methods(&w);
-        // First an empty pick: what the timing itself costs (a clock read
-        // and the call through `dyn Fn`, about 20 ns here), measured in the
-        // same rounds as the methods and subtracted from each.
-        let empty = |_: &Ray| false;
-        let fast: Vec<&dyn Fn(&Ray) -> bool> = std::iter::once(&empty as &dyn Fn(&Ray) -> bool)
-            .chain(methods.iter().filter(|m| !m.brute_force).map(|m| &*m.pick))
-            .collect();
-        let mut fast_latencies = repeated_latencies(&fast, &rays, warmup).into_iter();
-        let (harness_ns, _, _) = fast_latencies.next().expect("the empty pick");
-        for m in &methods {
-            let (median_ns, p99_ns, n) = if m.brute_force {
-                latency(&*m.pick, &rays, 1, 2.0)
-            } else {
-                fast_latencies.next().expect("one per fast method")
-            };
-            let row = Row {
-                instances,
-                triangles: tris,
-                method: m.name,
-                median_ns: (median_ns - harness_ns).max(0.0),
-                p99_ns: (p99_ns - harness_ns).max(0.0),
-                build_ms: m.build_ms,
-                bytes_per_triangle: m.bytes_per_triangle,
-                picks: n,
-                harness_ns,
-                profile: PROFILE,
-                isa: raypick::query::InstructionSet::current().name(),
-            };
-            on_row(&row);
-            report.rows.push(row);
+        for set in RaySet::ALL {
+            let rays = set.rays(&w, picks, 2);
+            let settings = RayCastSettings::default();
+            let hits = rays
+                .iter()
+                .filter(|r| w.scene.cast_ray_bare(r, &settings).is_some())
+                .count();
+            // First an empty pick: what the timing itself costs (a clock
+            // read and the call through `dyn Fn`, about 20 ns here),
+            // measured in the same rounds as the methods and subtracted
+            // from each.
+            let empty = |_: &Ray| false;
+            let fast: Vec<&dyn Fn(&Ray) -> bool> =
+                std::iter::once(&empty as &dyn Fn(&Ray) -> bool)
+                    .chain(methods.iter().filter(|m| !m.brute_force).map(|m| &*m.pick))
+                    .collect();
+            let mut fast_latencies = repeated_latencies(&fast, &rays, warmup).into_iter();
+            let (harness_ns, _, _) = fast_latencies.next().expect("the empty pick");
+            for m in &methods {
+                // The brute-force baselines take milliseconds a pick: only
+                // on the aimed rays they were built to compare.
+                let (median_ns, p99_ns, n) = match (m.brute_force, set) {
+                    (false, _) => fast_latencies.next().expect("one per fast method"),
+                    (true, RaySet::Aimed) => latency(&*m.pick, &rays, 1, 2.0),
+                    (true, _) => continue,
+                };
+                let row = Row {
+                    instances,
+                    triangles: tris,
+                    method: m.name,
+                    rays: set.name(),
+                    hit_fraction: hits as f64 / rays.len().max(1) as f64,
+                    median_ns: (median_ns - harness_ns).max(0.0),
+                    p99_ns: (p99_ns - harness_ns).max(0.0),
+                    build_ms: m.build_ms,
+                    bytes_per_triangle: m.bytes_per_triangle,
+                    picks: n,
+                    harness_ns,
+                    profile: PROFILE,
+                    isa: raypick::query::InstructionSet::current().name(),
+                };
+                on_row(&row);
+                report.rows.push(row);
+            }
         }
+        let rays = RaySet::Aimed.rays(&w, picks, 2);
         let (one_thread, all_threads, threads) = batch_throughput(&w, &rays);
         report.throughput.push(Throughput {
             instances,
@@ -375,20 +421,23 @@ fn batch_throughput(w: &Workload, rays: &[Ray]) -> (f64, f64, usize) {
 
 fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
     let mut s = format!("{}\n\n", measured_build());
-    s += "| instances | triangles/model | method | median ns | p99 ns | × raypick-watertight | build ms | BVH+tri bytes/tri |\n|---:|---:|---|---:|---:|---:|---:|---:|\n";
+    s += "| instances | triangles/model | rays (hit %) | method | median ns | p99 ns | × raypick-watertight | build ms | BVH+tri bytes/tri |\n|---:|---:|---|---|---:|---:|---:|---:|---:|\n";
     for r in rows {
         let base = rows
             .iter()
             .find(|b| {
                 b.instances == r.instances
                     && b.triangles == r.triangles
+                    && b.rays == r.rays
                     && b.method == "raypick-watertight"
             })
             .map_or(f64::NAN, |b| b.median_ns);
         s += &format!(
-            "| {} | {} | {} | {:.0} | {:.0} | {:.2} | {:.1} | {} |\n",
+            "| {} | {} | {} ({:.0} %) | {} | {:.0} | {:.0} | {:.2} | {:.1} | {} |\n",
             r.instances,
             r.triangles,
+            r.rays,
+            100.0 * r.hit_fraction,
             r.method,
             r.median_ns,
             r.p99_ns,
@@ -409,14 +458,22 @@ fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
     s += &format!(
         "\nLatencies are net of the harness's own cost per timed pick (a clock read and a call; an empty pick in the same rounds): {lo:.0}–{hi:.0} ns over the rungs.\n"
     );
-    s += "\n| instances | triangles/model | instanced triangles | speedup over view-relative | speedup over view-naive | raypick-bare / embree | raypick-watertight / embree-hit |\n|---:|---:|---:|---:|---:|---:|---:|\n";
-    let mut rungs: Vec<(usize, usize)> = rows.iter().map(|r| (r.instances, r.triangles)).collect();
+    s += "\nAgainst Embree, its faster layout per rung (flat or instanced, as [`crate::embree::EmbreeLayout`]): under 1 raypick is faster.\n";
+    s += "\n| instances | triangles/model | instanced triangles | rays | speedup over view-relative | speedup over view-naive | raypick-bare / embree | raypick-watertight / embree-hit |\n|---:|---:|---:|---|---:|---:|---:|---:|\n";
+    let mut rungs: Vec<(usize, usize, &str)> = rows
+        .iter()
+        .map(|r| (r.instances, r.triangles, r.rays))
+        .collect();
     rungs.dedup();
-    for (i, t) in rungs {
+    for (i, t, rays) in rungs {
         let median = |m: &str| {
             rows.iter()
-                .find(|r| r.instances == i && r.triangles == t && r.method == m)
+                .find(|r| r.instances == i && r.triangles == t && r.rays == rays && r.method == m)
                 .map(|r| r.median_ns)
+        };
+        let faster = |a: Option<f64>, b: Option<f64>| match (a, b) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
         };
         let ratio = |a: Option<f64>, b: Option<f64>| match (a, b) {
             (Some(a), Some(b)) => format!("{:.2}", a / b),
@@ -424,12 +481,18 @@ fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
         };
         let base = median("raypick-watertight");
         s += &format!(
-            "| {i} | {t} | {} | {} | {} | {} | {} |\n",
+            "| {i} | {t} | {} | {rays} | {} | {} | {} | {} |\n",
             i * t,
             ratio(median("view-relative"), base),
             ratio(median("view-naive"), base),
-            ratio(median("raypick-bare"), median("embree")),
-            ratio(base, median("embree-hit"))
+            ratio(
+                median("raypick-bare"),
+                faster(median("embree"), median("embree-flat"))
+            ),
+            ratio(
+                base,
+                faster(median("embree-hit"), median("embree-flat-hit"))
+            )
         );
     }
     s += "\n| instances | triangles/model | rays/s, 1 thread | rays/s, all threads | threads |\n|---:|---:|---:|---:|---:|\n";
@@ -456,7 +519,7 @@ fn draw_chart(rows: &[Row], path: &Path) -> Result<(), String> {
         .map(|name| {
             let mut points: Vec<(f64, f64)> = rows
                 .iter()
-                .filter(|r| r.method == *name)
+                .filter(|r| r.method == *name && r.rays == RaySet::Aimed.name())
                 .map(|r| ((r.instances * r.triangles) as f64, r.median_ns))
                 .collect();
             points.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -464,7 +527,7 @@ fn draw_chart(rows: &[Row], path: &Path) -> Result<(), String> {
         })
         .collect();
     let labels = Labels {
-        caption: "pick latency (median) vs instanced triangles",
+        caption: "pick latency (median, aimed rays) vs instanced triangles",
         x_desc: "instances × triangles per model",
         y_desc: "ns per pick",
         legend: plotters::chart::SeriesLabelPosition::UpperLeft,

@@ -16,6 +16,9 @@
 //!   same affine transform (column-major 4×4). Embree moves the ray into the
 //!   instance with an f32 inverse applied to the origin, so far from the
 //!   origin it loses `ulp(D)/scale` (`raypick accuracy` measures it): compare with raypick only where `D/s ≤ 1e3`.
+//! - In the flat layout ([`EmbreeLayout::Flat`]) each live instance's
+//!   triangles are moved to world space in f32 and attached to the top
+//!   scene directly (`geomID` names the instance).
 //! - Both levels use `RTC_SCENE_FLAG_ROBUST` (without it Embree leaks on
 //!   4–30 % of edge- and vertex-aimed rays, as measured here).
 //! - An instance whose mask is 0 is left out: no raypick query can hit it.
@@ -46,6 +49,20 @@ use thiserror::Error;
 use raypick::Ray;
 use raypick::{Hit, RayHit};
 use raypick::{InstanceId, ModelId, Scene};
+
+/// How the scene is laid out in Embree.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum EmbreeLayout {
+    /// One Embree scene per model, one Embree instance per live instance:
+    /// the fair reference for scenes of instances.
+    #[default]
+    Instanced,
+    /// Every live instance's triangles moved to world space and attached
+    /// to the top scene as a geometry of its own, with no instance level:
+    /// what an Embree user picking one mesh builds, the fair reference for
+    /// one-instance scenes. Copies the geometry per instance.
+    Flat,
+}
 
 /// Embree's BVH build quality (`RTCBuildQuality`), for both levels.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -126,6 +143,7 @@ pub struct EmbreeScene {
     _models: Vec<embree3::Scene<'static>>,
     _device: Device,
     instances: Vec<InstanceRecord>,
+    layout: EmbreeLayout,
     memory: Arc<AtomicIsize>,
     build_time: EmbreeBuildTime,
     triangles: usize,
@@ -165,13 +183,22 @@ impl EmbreeScene {
         }
     }
 
-    /// Builds on a thread of its own (see the module docs on FTZ/DAZ) and
-    /// returns Embree's errors.
+    /// Builds the instanced layout on a thread of its own (see the module
+    /// docs on FTZ/DAZ) and returns Embree's errors.
     pub fn try_new(scene: &Scene, quality: EmbreeQuality) -> Result<Self, EmbreeError> {
+        Self::try_new_with(scene, quality, EmbreeLayout::Instanced)
+    }
+
+    /// [`EmbreeScene::try_new`] in the given layout.
+    pub fn try_new_with(
+        scene: &Scene,
+        quality: EmbreeQuality,
+        layout: EmbreeLayout,
+    ) -> Result<Self, EmbreeError> {
         std::thread::scope(|s| {
             std::thread::Builder::new()
                 .name("raypick-embree-build".into())
-                .spawn_scoped(s, || build(scene, quality))
+                .spawn_scoped(s, || build(scene, quality, layout))
                 .map_err(|_| EmbreeError::Thread)?
                 .join()
                 .map_err(|_| EmbreeError::Thread)?
@@ -194,9 +221,14 @@ impl EmbreeScene {
         if hit.geomID == INVALID_ID {
             return None;
         }
-        // Only instances live in the top scene, so instID[0] names one of
-        // ours; anything else would be an Embree bug and reads as a miss.
-        let record = self.instances.get(hit.instID[0] as usize)?;
+        // Instanced: only instances live in the top scene, so instID[0]
+        // names one of ours. Flat: geometry ids are instance records. Any
+        // other id would be an Embree bug and reads as a miss.
+        let index = match self.layout {
+            EmbreeLayout::Instanced => hit.instID[0],
+            EmbreeLayout::Flat => hit.geomID,
+        };
+        let record = self.instances.get(index as usize)?;
         let ng = Vec3::new(hit.Ng_x, hit.Ng_y, hit.Ng_z).as_dvec3();
         let geometric_normal = (record.normal_matrix * ng).normalize_or_zero().as_vec3();
         Some(RayHit {
@@ -253,6 +285,34 @@ impl EmbreeScene {
     }
 }
 
+/// One committed triangle geometry over `positions` and `triangles`, in
+/// Embree-owned buffers (so `primID` is the mesh's own triangle index).
+fn triangle_geometry(
+    device: &Device,
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    quality: EmbreeQuality,
+) -> Result<Geometry<'static>, EmbreeError> {
+    if u32::try_from(positions.len()).is_err() || u32::try_from(triangles.len()).is_err() {
+        return Err(EmbreeError::TooLarge("mesh"));
+    }
+    let mut geometry = device
+        .create_geometry(GeometryKind::TRIANGLE)
+        .map_err(|e| rtc_error(e, "rtcNewGeometry"))?;
+    geometry
+        .set_new_buffer::<[f32; 3]>(BufferUsage::VERTEX, 0, Format::FLOAT3, 12, positions.len())
+        .map_err(|e| rtc_error(e, "vertex buffer"))?
+        .iter_mut()
+        .zip(positions)
+        .for_each(|(dst, p)| *dst = p.to_array());
+    geometry
+        .set_new_buffer::<[u32; 3]>(BufferUsage::INDEX, 0, Format::UINT3, 12, triangles.len())
+        .map_err(|e| rtc_error(e, "index buffer"))?
+        .copy_from_slice(triangles);
+    geometry.set_build_quality(quality.rtc());
+    Ok(geometry.commit())
+}
+
 fn query_is_valid(ray: &Ray, t_min: f32, t_max: f32) -> bool {
     ray.is_valid() && t_min >= 0.0 && t_min <= t_max
 }
@@ -280,8 +340,12 @@ fn new_scene(
     Ok(s)
 }
 
-/// Runs on the build thread: device, one scene per model, the instances.
-fn build(scene: &Scene, quality: EmbreeQuality) -> Result<EmbreeScene, EmbreeError> {
+/// Runs on the build thread: device, then the layout's geometry.
+fn build(
+    scene: &Scene,
+    quality: EmbreeQuality,
+    layout: EmbreeLayout,
+) -> Result<EmbreeScene, EmbreeError> {
     let device = Device::new().map_err(|e| rtc_error(e, "rtcNewDevice"))?;
     // The first error Embree reports asynchronously (from its own threads).
     let first_error = Arc::new(AtomicU32::new(0));
@@ -303,34 +367,18 @@ fn build(scene: &Scene, quality: EmbreeQuality) -> Result<EmbreeScene, EmbreeErr
         });
     }
     let start = Instant::now();
-    let mut models = Vec::with_capacity(scene.models().len());
-    let mut triangles = 0;
-    for model in scene.models() {
-        let mesh = model.mesh();
-        let (positions, tris) = (mesh.positions(), mesh.triangles());
-        triangles += tris.len();
-        if u32::try_from(positions.len()).is_err() || u32::try_from(tris.len()).is_err() {
-            return Err(EmbreeError::TooLarge("mesh"));
+    let mut models = Vec::new();
+    let triangles = scene.models().iter().map(|m| m.mesh().triangles().len()).sum();
+    if layout == EmbreeLayout::Instanced {
+        for model in scene.models() {
+            let mesh = model.mesh();
+            let geometry =
+                triangle_geometry(&device, mesh.positions(), mesh.triangles(), quality)?;
+            let mut s = new_scene(&device, quality)?;
+            s.attach_geometry(&geometry);
+            s.commit();
+            models.push(s);
         }
-        let mut geometry = device
-            .create_geometry(GeometryKind::TRIANGLE)
-            .map_err(|e| rtc_error(e, "rtcNewGeometry"))?;
-        geometry
-            .set_new_buffer::<[f32; 3]>(BufferUsage::VERTEX, 0, Format::FLOAT3, 12, positions.len())
-            .map_err(|e| rtc_error(e, "vertex buffer"))?
-            .iter_mut()
-            .zip(positions)
-            .for_each(|(dst, p)| *dst = p.to_array());
-        geometry
-            .set_new_buffer::<[u32; 3]>(BufferUsage::INDEX, 0, Format::UINT3, 12, tris.len())
-            .map_err(|e| rtc_error(e, "index buffer"))?
-            .copy_from_slice(tris);
-        geometry.set_build_quality(quality.rtc());
-        let geometry: Geometry<'static> = geometry.commit();
-        let mut s = new_scene(&device, quality)?;
-        s.attach_geometry(&geometry);
-        s.commit();
-        models.push(s);
     }
     let models_time = start.elapsed();
 
@@ -341,16 +389,40 @@ fn build(scene: &Scene, quality: EmbreeQuality) -> Result<EmbreeScene, EmbreeErr
         if inst.mask == 0 {
             continue;
         }
-        let mut geometry = device
-            .create_geometry(GeometryKind::INSTANCE)
-            .map_err(|e| rtc_error(e, "rtcNewGeometry"))?;
         // Model ids of live instances are valid by construction of Scene.
-        let Some(model_scene) = models.get(inst.model.0 as usize) else {
+        let Some(model) = scene.model(inst.model) else {
             continue;
         };
-        geometry.set_instanced_scene(model_scene);
-        geometry.set_transform(0, &Mat4::from(inst.world_from_local).to_cols_array());
-        let geometry = geometry.commit();
+        let (geometry, normal_matrix) = match layout {
+            EmbreeLayout::Instanced => {
+                let mut geometry = device
+                    .create_geometry(GeometryKind::INSTANCE)
+                    .map_err(|e| rtc_error(e, "rtcNewGeometry"))?;
+                let Some(model_scene) = models.get(inst.model.0 as usize) else {
+                    continue;
+                };
+                geometry.set_instanced_scene(model_scene);
+                geometry.set_transform(0, &Mat4::from(inst.world_from_local).to_cols_array());
+                let m = inst.world_from_local.matrix3.as_dmat3();
+                (
+                    geometry.commit(),
+                    m.inverse().transpose() * m.determinant().signum(),
+                )
+            }
+            EmbreeLayout::Flat => {
+                let world: Vec<Vec3> = model
+                    .mesh()
+                    .positions()
+                    .iter()
+                    .map(|&p| inst.world_from_local.transform_point3(p))
+                    .collect();
+                // World-space corners: Embree's normal already follows the
+                // world winding.
+                let geometry =
+                    triangle_geometry(&device, &world, model.mesh().triangles(), quality)?;
+                (geometry, DMat3::IDENTITY)
+            }
+        };
         let geom_id = top.attach_geometry(&geometry);
         // Embree numbers attached geometries 0, 1, 2, … when none is
         // detached; we rely on it and check it.
@@ -360,11 +432,10 @@ fn build(scene: &Scene, quality: EmbreeQuality) -> Result<EmbreeScene, EmbreeErr
                 format!("unexpected geomID {geom_id}"),
             ));
         }
-        let m = inst.world_from_local.matrix3.as_dmat3();
         instances.push(InstanceRecord {
             id,
             model: inst.model,
-            normal_matrix: m.inverse().transpose() * m.determinant().signum(),
+            normal_matrix,
         });
     }
     top.commit();
@@ -383,6 +454,7 @@ fn build(scene: &Scene, quality: EmbreeQuality) -> Result<EmbreeScene, EmbreeErr
         _models: models,
         _device: device,
         instances,
+        layout,
         memory,
         build_time: EmbreeBuildTime {
             models: models_time,

@@ -103,3 +103,85 @@ pub fn camera_rays(scene: &Scene, camera: &Camera, n: usize, seed: u64) -> Vec<R
 fn index(rng: &mut Rng, len: usize) -> usize {
     ((rng.f32() * len as f32) as usize).min(len.saturating_sub(1))
 }
+
+/// The rays a bench measures, named in its rows (`rays`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum RaySet {
+    /// [`camera_rays`]: from the eye, each aimed at a point of a triangle.
+    Aimed,
+    /// [`framing_rays`]: through random pixels of a view framing the whole
+    /// scene, so silhouettes and empty pixels count as they do for a user.
+    Framing,
+    /// [`incoherent_rays`]: random origins in and around the scene's bounds,
+    /// random directions.
+    Incoherent,
+}
+
+impl RaySet {
+    /// Every set, in the order the bench measures them.
+    pub const ALL: [RaySet; 3] = [RaySet::Aimed, RaySet::Framing, RaySet::Incoherent];
+
+    /// The name rows carry.
+    pub fn name(self) -> &'static str {
+        match self {
+            RaySet::Aimed => "aimed",
+            RaySet::Framing => "framing",
+            RaySet::Incoherent => "incoherent",
+        }
+    }
+
+    /// `n` rays of this set for the workload `w`.
+    pub fn rays(self, w: &Workload, n: usize, seed: u64) -> Vec<Ray> {
+        match self {
+            RaySet::Aimed => camera_rays(&w.scene, &w.camera, n, seed),
+            RaySet::Framing => framing_rays(&w.scene, &w.camera, n, seed),
+            RaySet::Incoherent => incoherent_rays(&w.scene, n, seed),
+        }
+    }
+}
+
+/// `n` rays through seeded random pixels of an 800×600 view from the
+/// direction of `camera`'s eye that frames the scene's bounding sphere with
+/// a margin of a fifth of the image: the mix of hits, silhouettes and empty
+/// pixels a user's clicks and hovers make.
+pub fn framing_rays(scene: &Scene, camera: &Camera, n: usize, seed: u64) -> Vec<Ray> {
+    let bounds = scene.world_bounds();
+    let center = bounds.center();
+    let radius = 0.5 * (bounds.max - bounds.min).length().max(1e-3);
+    let fov_y = 0.8f32;
+    let distance = radius / (0.5 * fov_y * 0.8).sin();
+    let back = (camera.eye() - center).try_normalize().unwrap_or(Vec3::Z);
+    let up = if back.cross(Vec3::Y).length() > 1e-3 {
+        Vec3::Y
+    } else {
+        Vec3::Z
+    };
+    let Ok(view) = Camera::look_at(
+        center + back * distance,
+        center,
+        up,
+        Projection::Perspective { fov_y },
+    ) else {
+        return Vec::new();
+    };
+    let mut rng = Rng::new(seed ^ 0xf4a3);
+    (0..n)
+        .map(|_| view.ray_through_pixel(rng.f32() * 800.0, rng.f32() * 600.0, 800, 600))
+        .filter(Ray::is_valid)
+        .collect()
+}
+
+/// `n` rays with origins uniform in the scene's bounds grown by half their
+/// size on every side and directions uniform on the sphere: the rays of
+/// visibility and physics queries, most of which miss.
+pub fn incoherent_rays(scene: &Scene, n: usize, seed: u64) -> Vec<Ray> {
+    let bounds = scene.world_bounds();
+    let (center, half) = (bounds.center(), bounds.max - bounds.center());
+    let mut rng = Rng::new(seed ^ 0x1c0e);
+    (0..n)
+        .map(|_| {
+            let origin = center + 2.0 * half * rng.vec3(-1.0, 1.0);
+            Ray::new(origin, rng.unit_vec3())
+        })
+        .collect()
+}

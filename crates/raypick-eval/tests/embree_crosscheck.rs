@@ -1,14 +1,12 @@
 //! raypick against Embree (feature `embree`): Embree's answers checked
 //! against the f64 oracle first (so the reference itself is trusted), then
 //! the cross-check on procedural scenes with mirrored and sheared instances.
-//!
-//! Real models (../shared/models) need `raypick::load_scene`, which lands in
-//! another branch; this file builds its meshes procedurally.
+//! The meshes are procedural, so that every case is built in code.
 #![cfg(feature = "embree")]
 
 use glam::{Affine3A, Vec3};
-use raypick::crosscheck::{crosscheck, crosscheck_with, RayClass, GRAZING_COS};
-use raypick::embree::{EmbreeQuality, EmbreeScene};
+use raypick_eval::crosscheck::{crosscheck, crosscheck_with, RayClass, GRAZING_COS};
+use raypick_eval::embree::{EmbreeLayout, EmbreeQuality, EmbreeScene};
 use raypick::{Kernel, Model, Ray, RayCastSettings, Scene};
 use raypick_eval::meshes::{icosphere, soup};
 use raypick_eval::oracle::{agrees, oracle_all, world_corners};
@@ -490,4 +488,37 @@ fn crosscheck_on_the_shared_real_models_has_no_disagreements() {
         eprintln!("{file}\n{report}");
         assert!(report.passed(), "{file}\n{report}");
     }
+}
+
+#[test]
+fn the_flat_layout_answers_as_the_instanced_one() {
+    // The flat layout (world-space triangles, no instance level) is the
+    // bench's reference for one-instance scenes: it must give the same
+    // instance, triangle and face as the instanced layout, with t, u, v and
+    // the normal equal up to Embree's f32 transforms. Oracle: the instanced
+    // layout, itself checked against the f64 oracle above.
+    let scene = procedural_scene(7, Vec3::ZERO);
+    let instanced = EmbreeScene::try_new(&scene, EmbreeQuality::Medium).unwrap();
+    let flat =
+        EmbreeScene::try_new_with(&scene, EmbreeQuality::Medium, EmbreeLayout::Flat).unwrap();
+    let mut rng = Rng(8);
+    let (mut same, mut hits) = (0, 0);
+    for ray in aimed_rays(&scene, &mut rng, 2000) {
+        let (a, b) = (
+            instanced.cast_ray(&ray, 0.0, f32::INFINITY),
+            flat.cast_ray(&ray, 0.0, f32::INFINITY),
+        );
+        assert_eq!(a.is_some(), b.is_some(), "{ray:?}: {a:?} vs {b:?}");
+        let (Some(a), Some(b)) = (a, b) else { continue };
+        hits += 1;
+        if (a.instance, a.triangle) != (b.instance, b.triangle) {
+            assert!((a.t - b.t).abs() <= 1e-4 * a.t.max(1.0), "{a:?} vs {b:?}");
+            continue; // a tie between duplicated spheres or at an edge
+        }
+        same += 1;
+        assert_eq!(a.front_face, b.front_face, "{ray:?}");
+        assert!((a.t - b.t).abs() <= 1e-4 * a.t.max(1.0), "{a:?} vs {b:?}");
+        assert!(a.geometric_normal.dot(b.geometric_normal) > 0.9999, "{a:?} vs {b:?}");
+    }
+    assert!(hits > 1500 && same * 10 > hits * 9, "{same} of {hits}");
 }
