@@ -68,7 +68,11 @@ fn load(c: &mut Criterion) {
             b.iter(|| {
                 meshes
                     .iter()
-                    .map(|m| Model::with_preset(Arc::clone(m), options.preset))
+                    .map(|m| {
+                        let model = Model::with_preset(Arc::clone(m), options.preset);
+                        model.build();
+                        model
+                    })
                     .collect::<Vec<_>>()
             })
         });

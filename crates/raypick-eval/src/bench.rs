@@ -326,10 +326,9 @@ pub fn run(config: &BenchConfig, mut on_row: impl FnMut(&Row)) -> BenchReport {
             // measured in the same rounds as the methods and subtracted
             // from each.
             let empty = |_: &Ray| false;
-            let fast: Vec<&dyn Fn(&Ray) -> bool> =
-                std::iter::once(&empty as &dyn Fn(&Ray) -> bool)
-                    .chain(methods.iter().filter(|m| !m.brute_force).map(|m| &*m.pick))
-                    .collect();
+            let fast: Vec<&dyn Fn(&Ray) -> bool> = std::iter::once(&empty as &dyn Fn(&Ray) -> bool)
+                .chain(methods.iter().filter(|m| !m.brute_force).map(|m| &*m.pick))
+                .collect();
             let mut fast_latencies = repeated_latencies(&fast, &rays, warmup).into_iter();
             let (harness_ns, _, _) = fast_latencies.next().expect("the empty pick");
             for m in &methods {

@@ -368,12 +368,15 @@ fn build(
     }
     let start = Instant::now();
     let mut models = Vec::new();
-    let triangles = scene.models().iter().map(|m| m.mesh().triangles().len()).sum();
+    let triangles = scene
+        .models()
+        .iter()
+        .map(|m| m.mesh().triangles().len())
+        .sum();
     if layout == EmbreeLayout::Instanced {
         for model in scene.models() {
             let mesh = model.mesh();
-            let geometry =
-                triangle_geometry(&device, mesh.positions(), mesh.triangles(), quality)?;
+            let geometry = triangle_geometry(&device, mesh.positions(), mesh.triangles(), quality)?;
             let mut s = new_scene(&device, quality)?;
             s.attach_geometry(&geometry);
             s.commit();

@@ -43,6 +43,7 @@ pub fn grid_scene(instances: usize, triangles: usize, seed: u64) -> Workload {
     let mesh = teapot_mesh(teapot_subdivisions_for(triangles));
     let start = Instant::now();
     let model = Model::new(mesh);
+    model.build();
     let model_build = start.elapsed();
     let model = scene.add_model(model);
     let side = (instances as f64).sqrt().ceil().max(1.0) as usize;

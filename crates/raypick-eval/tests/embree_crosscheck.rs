@@ -5,9 +5,9 @@
 #![cfg(feature = "embree")]
 
 use glam::{Affine3A, Vec3};
+use raypick::{Kernel, Model, Ray, RayCastSettings, Scene};
 use raypick_eval::crosscheck::{crosscheck, crosscheck_with, RayClass, GRAZING_COS};
 use raypick_eval::embree::{EmbreeLayout, EmbreeQuality, EmbreeScene};
-use raypick::{Kernel, Model, Ray, RayCastSettings, Scene};
 use raypick_eval::meshes::{icosphere, soup};
 use raypick_eval::oracle::{agrees, oracle_all, world_corners};
 use raypick_eval::rng::Rng;
@@ -518,7 +518,10 @@ fn the_flat_layout_answers_as_the_instanced_one() {
         same += 1;
         assert_eq!(a.front_face, b.front_face, "{ray:?}");
         assert!((a.t - b.t).abs() <= 1e-4 * a.t.max(1.0), "{a:?} vs {b:?}");
-        assert!(a.geometric_normal.dot(b.geometric_normal) > 0.9999, "{a:?} vs {b:?}");
+        assert!(
+            a.geometric_normal.dot(b.geometric_normal) > 0.9999,
+            "{a:?} vs {b:?}"
+        );
     }
     assert!(hits > 1500 && same * 10 > hits * 9, "{same} of {hits}");
 }

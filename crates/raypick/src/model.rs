@@ -17,12 +17,28 @@ use crate::mesh::Mesh;
 use crate::tangent::TangentMethod;
 
 /// A mesh ready for queries: the mesh behind an `Arc` (never copied per
-/// instance), an 8-wide BVH over its triangles (built by obvhs as a BVH2,
-/// then collapsed), the triangle corners laid out in BVH leaf order, four
-/// to a packet, for the packet kernels (four lanes, or in AVX2 eight: a
-/// leaf's packets two at a time), and a padded bounding sphere.
+/// instance), its box and padded bounding sphere, and its [`Accel`], built
+/// on first need: by the first ray that reaches the model, by
+/// [`Model::build`], or by [`Scene::commit`](crate::Scene::commit). A scene
+/// of many models loads without building any BVH, and its first pick pays
+/// only for the models its ray reaches.
 pub struct Model {
     mesh: Arc<Mesh>,
+    preset: BvhPreset,
+    accel: OnceLock<Accel>,
+    aabb: Aabb,
+    sphere: BoundingSphere,
+    /// How tangents are generated when the mesh has UVs but none supplied.
+    tangent_method: TangentMethod,
+    /// Generated on first need (the first hit that asks for a frame).
+    generated_tangents: OnceLock<Option<Vec<Vec4>>>,
+}
+
+/// What a model's queries walk: an 8-wide BVH over its triangles (built by
+/// obvhs as a BVH2, then collapsed) and the triangle corners laid out in
+/// BVH leaf order, four to a packet, for the packet kernels (four lanes, or
+/// in AVX2 eight: a leaf's packets two at a time).
+struct Accel {
     bvh: Bvh8,
     /// Triangle corners and mesh triangle ids in leaf order, four slots to
     /// a packet: slot `i` is lane `i % 4` of packet `i / 4`. Packets run
@@ -31,12 +47,36 @@ pub struct Model {
     /// The leaves are laid out in [`packing_order`], so that a leaf touches
     /// `⌈count/4⌉` packets.
     packets: Vec<TrianglePacket>,
-    aabb: Aabb,
-    sphere: BoundingSphere,
-    /// How tangents are generated when the mesh has UVs but none supplied.
-    tangent_method: TangentMethod,
-    /// Generated on first need (the first hit that asks for a frame).
-    generated_tangents: OnceLock<Option<Vec<Vec4>>>,
+}
+
+impl Accel {
+    /// The BVH and packets of `mesh` with `preset`.
+    fn build(mesh: &Mesh, preset: BvhPreset) -> Self {
+        let tris: Vec<Triangle> = (0..mesh.triangles().len())
+            .map(|i| {
+                let [v0, v1, v2] = mesh.triangle_positions(i).map(Vec3A::from);
+                Triangle { v0, v1, v2 }
+            })
+            .collect();
+        let bvh2 = bvh::build_triangles(&tris, preset);
+        // The BVH2's nodes are dropped after the collapse: only its leaf
+        // order (`primitive_indices`) is kept, as the packets' ids.
+        let mut bvh = Bvh8::collapse(&bvh2, MERGED_LEAF_SLOTS);
+        let slots = packed_slots(&mut bvh, &bvh2.primitive_indices);
+        let packets: Vec<TrianglePacket> = slots
+            .chunks(4)
+            .map(|slots| {
+                TrianglePacket::new(
+                    slots
+                        .iter()
+                        .map(|&i| (i, mesh.triangle_positions(i as usize))),
+                )
+            })
+            .collect();
+        let leaf_bytes = std::mem::size_of_val(packets.as_slice());
+        let bvh = bvh.prefetch_when(leaf_bytes);
+        Self { bvh, packets }
+    }
 }
 
 /// A triangle hit inside one model: the cheap kernel record, the mesh's own
@@ -136,55 +176,54 @@ impl std::fmt::Debug for Model {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Model")
             .field("triangles", &self.mesh.triangles().len())
-            .field("bvh8_nodes", &self.bvh.len())
+            .field("bvh8_nodes", &self.accel.get().map(|a| a.bvh.len()))
             .field("sphere", &self.sphere)
             .finish()
     }
 }
 
 impl Model {
-    /// Builds the BVH of `mesh` with the default preset.
+    /// A model of `mesh` whose BVH is built with the default preset on
+    /// first need.
     pub fn new(mesh: impl Into<Arc<Mesh>>) -> Self {
         Self::with_preset(mesh, BvhPreset::default())
     }
 
-    /// Builds the BVH of `mesh` with `preset`.
+    /// A model of `mesh` whose BVH is built with `preset` on first need
+    /// (the first ray that reaches it, [`Model::build`] or
+    /// [`Scene::commit`](crate::Scene::commit)). Only the box and the
+    /// bounding sphere are computed here.
     pub fn with_preset(mesh: impl Into<Arc<Mesh>>, preset: BvhPreset) -> Self {
         let mesh = mesh.into();
-        let tris: Vec<Triangle> = (0..mesh.triangles().len())
-            .map(|i| {
-                let [v0, v1, v2] = mesh.triangle_positions(i).map(Vec3A::from);
-                Triangle { v0, v1, v2 }
-            })
-            .collect();
-        let bvh2 = bvh::build_triangles(&tris, preset);
-        // The BVH2's nodes are dropped after the collapse: only its leaf
-        // order (`primitive_indices`) is kept, as the packets' ids.
-        let mut bvh = Bvh8::collapse(&bvh2, MERGED_LEAF_SLOTS);
-        let slots = packed_slots(&mut bvh, &bvh2.primitive_indices);
-        let packets: Vec<TrianglePacket> = slots
-            .chunks(4)
-            .map(|slots| {
-                TrianglePacket::new(
-                    slots
-                        .iter()
-                        .map(|&i| (i, mesh.triangle_positions(i as usize))),
-                )
-            })
-            .collect();
-        let leaf_bytes = std::mem::size_of_val(packets.as_slice());
-        let bvh = bvh.prefetch_when(leaf_bytes);
         let aabb = Aabb::from_points(mesh.positions().iter().copied());
         let sphere = BoundingSphere::from_points(mesh.positions());
         Self {
-            bvh,
-            packets,
+            preset,
+            accel: OnceLock::new(),
             aabb,
             sphere,
             mesh,
             tangent_method: TangentMethod::default(),
             generated_tangents: OnceLock::new(),
         }
+    }
+
+    /// Builds the BVH now if it is not built yet, so that no query pays for
+    /// it. Safe to call from several threads: one builds, the others wait.
+    pub fn build(&self) {
+        self.accel();
+    }
+
+    /// Whether the BVH has been built.
+    pub fn is_built(&self) -> bool {
+        self.accel.get().is_some()
+    }
+
+    /// The BVH and packets, built on first call.
+    #[inline(always)]
+    fn accel(&self) -> &Accel {
+        self.accel
+            .get_or_init(|| Accel::build(&self.mesh, self.preset))
     }
 
     /// Chooses how tangents are generated for a mesh with UVs and no
@@ -238,9 +277,10 @@ impl Model {
         lines
     }
 
-    /// The shape of the model's BVH (depth, nodes, leaves).
+    /// The shape of the model's BVH (depth, nodes, leaves), building it
+    /// first if it is not built.
     pub fn bvh_stats(&self) -> BvhStats {
-        self.bvh.stats()
+        self.accel().bvh.stats()
     }
 
     /// The mesh.
@@ -259,10 +299,11 @@ impl Model {
     }
 
     /// Bytes held by the BVH and the leaf-ordered triangle data (the mesh
-    /// itself not counted).
+    /// itself not counted), building them first if they are not built.
     pub fn bvh_bytes(&self) -> usize {
         use std::mem::size_of_val;
-        self.bvh.bytes() + size_of_val(self.packets.as_slice())
+        let accel = self.accel();
+        accel.bvh.bytes() + size_of_val(accel.packets.as_slice())
     }
 
     /// Visits the mesh triangle of every leaf slot whose leaf box the local
@@ -277,8 +318,8 @@ impl Model {
         t_max: &mut f32,
         mut visit: impl FnMut(u32, &mut f32),
     ) {
-        let packets = &self.packets;
-        let _ = self.bvh.traverse(
+        let Accel { bvh, packets } = self.accel();
+        let _ = bvh.traverse(
             box_ray,
             t_min,
             t_max,
@@ -305,10 +346,10 @@ impl Model {
         t_max: &mut f32,
         mut visit: impl FnMut(ModelHit, &mut f32) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
-        let packets = &self.packets;
+        let Accel { bvh, packets } = self.accel();
         // A leaf's first packet and the next lines: a whole packet, and the
         // start of the next for leaves of more than four.
-        self.bvh.traverse_in::<I>(
+        bvh.traverse_in::<I>(
             box_ray,
             t_min,
             t_max,
@@ -484,7 +525,7 @@ mod tests {
     #[test]
     fn a_model_s_leaves_cover_its_slots_once_and_touch_few_packets() {
         let model = Model::new(teapot_mesh(8));
-        let mut ranges: Vec<(u32, u32)> = model.bvh.leaf_ranges().collect();
+        let mut ranges: Vec<(u32, u32)> = model.accel().bvh.leaf_ranges().collect();
         let fewest: u32 = ranges.iter().map(|l| l.1.div_ceil(4)).sum();
         let touched = packets_touched(ranges.iter().copied());
         ranges.sort_unstable();

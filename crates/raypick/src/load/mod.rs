@@ -110,8 +110,10 @@ impl Format {
 pub struct LoadTimings {
     /// Reading and decoding the file into meshes and placements.
     pub parse: Duration,
-    /// Building every model's BVH and bounds, adding the instances and
-    /// building the top-level BVH.
+    /// Making the models (their boxes and spheres) and adding the
+    /// instances. No BVH is built: the first query builds the top level
+    /// and the models its ray reaches, and [`Scene::commit`] builds them
+    /// all.
     pub build: Duration,
 }
 
@@ -409,7 +411,6 @@ impl Parsed {
                 path: path.to_owned(),
             });
         }
-        scene.commit();
         let timings = LoadTimings {
             parse: parsed_at - start,
             build: parsed_at.elapsed(),

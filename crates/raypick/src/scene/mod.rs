@@ -239,10 +239,21 @@ impl Scene {
         top
     }
 
-    /// Builds the top-level BVH now if an edit dropped it (queries do it on
-    /// first need; call this to keep that cost off an interactive query).
+    /// Builds now everything queries would build on first need: the
+    /// top-level BVH if an edit dropped it, and the BVH of every model not
+    /// yet built (in parallel with the `parallel` feature). Call it after
+    /// loading or editing to keep that cost off an interactive query;
+    /// without it, a query builds the top level and the models its ray
+    /// reaches.
     pub fn commit(&self) {
         self.top_level();
+        #[cfg(feature = "parallel")]
+        {
+            use rayon::prelude::*;
+            self.models.par_iter().for_each(Model::build);
+        }
+        #[cfg(not(feature = "parallel"))]
+        self.models.iter().for_each(Model::build);
     }
 
     /// The shape of the top-level BVH over the instances (depth, nodes,
