@@ -34,6 +34,10 @@ pub struct Row {
     pub median_ns: f64,
     /// 99th percentile latency, ns.
     pub p99_ns: f64,
+    /// ns per ray of a whole pass over the set timed as one (no clock read
+    /// per pick), median over rounds, net of the empty pick's: what the
+    /// ratios between fast methods use. `NaN` for the brute-force methods.
+    pub batch_ns: f64,
     /// BVH build time (model and top level), ms.
     pub build_ms: f64,
     /// BVH and triangle bytes per model triangle (0 for none).
@@ -127,10 +131,22 @@ fn latency<T>(
 /// round of one method takes a few milliseconds).
 const ROUNDS: usize = 15;
 
+/// ns per ray of one pass over `rays` timed as a whole (one clock read
+/// before and one after): the cost of a pick without the clock's own cost
+/// and granularity, which dominate picks of a few tens of ns.
+fn batch_ns<T>(pick: &dyn Fn(&T) -> bool, rays: &[T]) -> f64 {
+    let start = Instant::now();
+    for r in rays {
+        black_box(pick(r));
+    }
+    start.elapsed().as_nanos() as f64 / rays.len().max(1) as f64
+}
+
 /// Median and p99 of single-pick latencies of every method in `picks`, all
-/// over the same `rays`: `ROUNDS` rounds, each running every method over
-/// all the rays (after its warm-up) in an order that rotates from round to
-/// round; per method the median of its rounds' medians and of their p99s.
+/// over the same `rays`, and the ns per ray of a whole pass
+/// ([`batch_ns`]): `ROUNDS` rounds, each running every method over all the
+/// rays (after its warm-up) in an order that rotates from round to round;
+/// per method the median over its rounds of each figure.
 /// A round takes milliseconds, so a burst of load from other jobs on this
 /// shared machine spoils a round of one method or two, and the median over
 /// rounds drops it instead of reporting it as that method's speed.
@@ -138,12 +154,13 @@ pub(crate) fn repeated_latencies<T>(
     picks: &[&dyn Fn(&T) -> bool],
     rays: &[T],
     warmup: usize,
-) -> Vec<(f64, f64, usize)> {
+) -> Vec<(f64, f64, usize, f64)> {
     let mut rounds = vec![Vec::with_capacity(ROUNDS); picks.len()];
     for round in 0..ROUNDS {
         for i in 0..picks.len() {
             let m = (i + round) % picks.len();
-            rounds[m].push(latency(picks[m], rays, warmup, f64::INFINITY));
+            let (median, p99, n) = latency(picks[m], rays, warmup, f64::INFINITY);
+            rounds[m].push((median, p99, n, batch_ns(picks[m], rays)));
         }
     }
     let median = |mut v: Vec<f64>| {
@@ -158,6 +175,7 @@ pub(crate) fn repeated_latencies<T>(
                 median(r.iter().map(|x| x.0).collect()),
                 median(r.iter().map(|x| x.1).collect()),
                 picks,
+                median(r.iter().map(|x| x.3).collect()),
             )
         })
         .collect()
@@ -330,13 +348,16 @@ pub fn run(config: &BenchConfig, mut on_row: impl FnMut(&Row)) -> BenchReport {
                 .chain(methods.iter().filter(|m| !m.brute_force).map(|m| &*m.pick))
                 .collect();
             let mut fast_latencies = repeated_latencies(&fast, &rays, warmup).into_iter();
-            let (harness_ns, _, _) = fast_latencies.next().expect("the empty pick");
+            let (harness_ns, _, _, harness_batch) = fast_latencies.next().expect("the empty pick");
             for m in &methods {
                 // The brute-force baselines take milliseconds a pick: only
                 // on the aimed rays they were built to compare.
-                let (median_ns, p99_ns, n) = match (m.brute_force, set) {
+                let (median_ns, p99_ns, n, batch) = match (m.brute_force, set) {
                     (false, _) => fast_latencies.next().expect("one per fast method"),
-                    (true, RaySet::Aimed) => latency(&*m.pick, &rays, 1, 2.0),
+                    (true, RaySet::Aimed) => {
+                        let (median, p99, n) = latency(&*m.pick, &rays, 1, 2.0);
+                        (median, p99, n, f64::NAN)
+                    }
                     (true, _) => continue,
                 };
                 let row = Row {
@@ -347,6 +368,7 @@ pub fn run(config: &BenchConfig, mut on_row: impl FnMut(&Row)) -> BenchReport {
                     hit_fraction: hits as f64 / rays.len().max(1) as f64,
                     median_ns: (median_ns - harness_ns).max(0.0),
                     p99_ns: (p99_ns - harness_ns).max(0.0),
+                    batch_ns: (batch - harness_batch).max(0.0),
                     build_ms: m.build_ms,
                     bytes_per_triangle: m.bytes_per_triangle,
                     picks: n,
@@ -420,7 +442,7 @@ fn batch_throughput(w: &Workload, rays: &[Ray]) -> (f64, f64, usize) {
 
 fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
     let mut s = format!("{}\n\n", measured_build());
-    s += "| instances | triangles/model | rays (hit %) | method | median ns | p99 ns | × raypick-watertight | build ms | BVH+tri bytes/tri |\n|---:|---:|---|---|---:|---:|---:|---:|---:|\n";
+    s += "| instances | triangles/model | rays (hit %) | method | median ns | p99 ns | batch ns/ray | × raypick-watertight | build ms | BVH+tri bytes/tri |\n|---:|---:|---|---|---:|---:|---:|---:|---:|---:|\n";
     for r in rows {
         let base = rows
             .iter()
@@ -432,7 +454,7 @@ fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
             })
             .map_or(f64::NAN, |b| b.median_ns);
         s += &format!(
-            "| {} | {} | {} ({:.0} %) | {} | {:.0} | {:.0} | {:.2} | {:.1} | {} |\n",
+            "| {} | {} | {} ({:.0} %) | {} | {:.0} | {:.0} | {:.0} | {:.2} | {:.1} | {} |\n",
             r.instances,
             r.triangles,
             r.rays,
@@ -440,6 +462,7 @@ fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
             r.method,
             r.median_ns,
             r.p99_ns,
+            r.batch_ns,
             r.median_ns / base,
             r.build_ms,
             if r.bytes_per_triangle > 0.0 {
@@ -457,7 +480,7 @@ fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
     s += &format!(
         "\nLatencies are net of the harness's own cost per timed pick (a clock read and a call; an empty pick in the same rounds): {lo:.0}–{hi:.0} ns over the rungs.\n"
     );
-    s += "\nAgainst Embree, its faster layout per rung (flat or instanced, as [`crate::embree::EmbreeLayout`]): under 1 raypick is faster.\n";
+    s += "\nThe view-space speedups are ratios of single-pick medians; the Embree ratios are of batch ns per ray, against Embree's faster layout per rung (flat or instanced): under 1, raypick is faster.\n";
     s += "\n| instances | triangles/model | instanced triangles | rays | speedup over view-relative | speedup over view-naive | raypick-bare / embree | raypick-watertight / embree-hit |\n|---:|---:|---:|---|---:|---:|---:|---:|\n";
     let mut rungs: Vec<(usize, usize, &str)> = rows
         .iter()
@@ -465,11 +488,12 @@ fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
         .collect();
     rungs.dedup();
     for (i, t, rays) in rungs {
-        let median = |m: &str| {
+        let row = |m: &str| {
             rows.iter()
                 .find(|r| r.instances == i && r.triangles == t && r.rays == rays && r.method == m)
-                .map(|r| r.median_ns)
         };
+        let median = |m: &str| row(m).map(|r| r.median_ns);
+        let batch = |m: &str| row(m).map(|r| r.batch_ns);
         let faster = |a: Option<f64>, b: Option<f64>| match (a, b) {
             (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),
@@ -485,12 +509,12 @@ fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
             ratio(median("view-relative"), base),
             ratio(median("view-naive"), base),
             ratio(
-                median("raypick-bare"),
-                faster(median("embree"), median("embree-flat"))
+                batch("raypick-bare"),
+                faster(batch("embree"), batch("embree-flat"))
             ),
             ratio(
-                base,
-                faster(median("embree-hit"), median("embree-flat-hit"))
+                batch("raypick-watertight"),
+                faster(batch("embree-hit"), batch("embree-flat-hit"))
             )
         );
     }

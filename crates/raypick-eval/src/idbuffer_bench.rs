@@ -161,7 +161,7 @@ pub fn run(config: &IdBenchConfig, mut on_row: impl FnMut(&IdBenchRow)) -> IdBen
             on_row(&row);
             report.rows.push(row);
         };
-        for ((name, _), (median, p99, n)) in methods.iter().zip(&latencies).skip(1) {
+        for ((name, _), (median, p99, n, _)) in methods.iter().zip(&latencies).skip(1) {
             push(IdBenchRow {
                 instances,
                 triangles: tris,

@@ -142,15 +142,16 @@ impl RaySet {
 }
 
 /// `n` rays through seeded random pixels of an 800×600 view from the
-/// direction of `camera`'s eye that frames the scene's bounding sphere with
-/// a margin of a fifth of the image: the mix of hits, silhouettes and empty
-/// pixels a user's clicks and hovers make.
+/// direction of `camera`'s eye, framing the scene's box as a user frames
+/// what they work on (its largest half-extent over 90 % of the vertical
+/// field of view, measured from the box's centre): the mix of hits,
+/// silhouettes and empty pixels a user's clicks and hovers make.
 pub fn framing_rays(scene: &Scene, camera: &Camera, n: usize, seed: u64) -> Vec<Ray> {
     let bounds = scene.world_bounds();
     let center = bounds.center();
-    let radius = 0.5 * (bounds.max - bounds.min).length().max(1e-3);
+    let half = (0.5 * (bounds.max - bounds.min).max_element()).max(1e-3);
     let fov_y = 0.8f32;
-    let distance = radius / (0.5 * fov_y * 0.8).sin();
+    let distance = half / (0.5 * fov_y * 0.9).tan() + half;
     let back = (camera.eye() - center).try_normalize().unwrap_or(Vec3::Z);
     let up = if back.cross(Vec3::Y).length() > 1e-3 {
         Vec3::Y
