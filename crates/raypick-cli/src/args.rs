@@ -63,11 +63,22 @@ impl From<KernelArg> for Kernel {
     }
 }
 
-/// Parses `x,y,z`.
+// Numeric flags take values with a leading minus (`--eye -3,2,10`): each
+// is declared `allow_hyphen_values`, so clap hands the value to its parser
+// instead of reading it as a flag, and the parser says what is wrong.
+
+/// Largest width or height of an image the command draws, in pixels.
+pub const MAX_SIDE: u32 = 16384;
+/// Most pixels of an image the command draws (2^25: an 8K frame,
+/// 7680×4320, fits). The ID buffer holds 24 bytes a pixel and the picture
+/// 3, so the largest image takes under 1 GiB.
+pub const MAX_PIXELS: u64 = 1 << 25;
+
+/// Parses `x,y,z` as three finite numbers.
 pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
     match parse_floats(s)?.as_slice() {
         &[x, y, z] => Ok(Vec3::new(x, y, z)),
-        _ => Err(format!("expected x,y,z, got '{s}'")),
+        _ => Err("expected three comma-separated numbers x,y,z".into()),
     }
 }
 
@@ -75,40 +86,80 @@ pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
 pub fn parse_pair(s: &str) -> Result<(f32, f32), String> {
     match parse_floats(s)?.as_slice() {
         &[a, b] => Ok((a, b)),
-        _ => Err(format!("expected two comma-separated numbers, got '{s}'")),
+        _ => Err("expected two comma-separated numbers".into()),
     }
 }
 
-/// Parses `W,H` as two positive integers.
+/// Parses `W,H`: two whole numbers from 1 to [`MAX_SIDE`], at most
+/// [`MAX_PIXELS`] together.
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let parts: Vec<&str> = s.split(',').collect();
-    match parts.as_slice() {
-        [w, h] => {
-            let w: u32 = w
-                .trim()
-                .parse()
-                .map_err(|_| format!("bad width in '{s}'"))?;
-            let h: u32 = h
-                .trim()
-                .parse()
-                .map_err(|_| format!("bad height in '{s}'"))?;
-            if w == 0 || h == 0 {
-                return Err(format!("size must be positive, got '{s}'"));
-            }
-            Ok((w, h))
-        }
-        _ => Err(format!("expected W,H, got '{s}'")),
+    let side = |p: &str| {
+        p.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|v| (1..=MAX_SIDE).contains(v))
+    };
+    match s.split(',').map(side).collect::<Vec<_>>().as_slice() {
+        &[Some(w), Some(h)] => check_image_size(w as u64, h as u64).map(|()| (w, h)),
+        _ => Err(format!(
+            "expected W,H, two whole numbers from 1 to {MAX_SIDE}"
+        )),
     }
+}
+
+/// Refuses an image of `w × h` pixels over [`MAX_PIXELS`] before anything
+/// is allocated.
+pub fn check_image_size(w: u64, h: u64) -> Result<(), String> {
+    if w * h > MAX_PIXELS {
+        Err(format!(
+            "{w}×{h} is {} pixels, more than the {MAX_PIXELS} an image may have",
+            w * h
+        ))
+    } else {
+        Ok(())
+    }
+}
+
+/// Parses a vertical field of view in degrees, strictly between 0 and 180.
+pub fn parse_fov(s: &str) -> Result<f32, String> {
+    // The camera takes radians in (0, π): 180° and anything that rounds to
+    // π in f32 is refused here too, and NaN fails every comparison.
+    s.trim()
+        .parse::<f32>()
+        .ok()
+        .filter(|&deg| {
+            deg > 0.0 && deg.to_radians() > 0.0 && deg.to_radians() < std::f32::consts::PI
+        })
+        .ok_or_else(|| "expected degrees strictly between 0 and 180".to_string())
+}
+
+/// Parses a finite number that is zero or more.
+pub fn parse_non_negative(s: &str) -> Result<f32, String> {
+    let v = parse_number(s)?;
+    if v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("must be 0 or more, got {v}"))
+    }
+}
+
+/// Parses a whole number from `min` to `max`.
+pub fn parse_whole(s: &str, min: u64, max: u64) -> Result<u64, String> {
+    s.trim()
+        .parse::<u64>()
+        .ok()
+        .filter(|v| (min..=max).contains(v))
+        .ok_or_else(|| format!("expected a whole number from {min} to {max}"))
+}
+
+fn parse_number(s: &str) -> Result<f32, String> {
+    s.trim()
+        .parse::<f32>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| format!("'{}' is not a finite number", s.trim()))
 }
 
 fn parse_floats(s: &str) -> Result<Vec<f32>, String> {
-    s.split(',')
-        .map(|p| {
-            p.trim()
-                .parse::<f32>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| format!("'{}' is not a finite number", p.trim()))
-        })
-        .collect()
+    s.split(',').map(parse_number).collect()
 }

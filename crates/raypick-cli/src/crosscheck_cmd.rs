@@ -5,7 +5,18 @@ use std::io::Write;
 
 use clap::Args;
 
-use crate::args::SceneArg;
+use crate::args::{parse_whole, SceneArg};
+
+/// Most rays per class: enough for any figure, little enough to finish.
+const MAX_RAYS: u64 = 1_000_000;
+
+fn parse_rays(s: &str) -> Result<usize, String> {
+    parse_whole(s, 1, MAX_RAYS).map(|n| n as usize)
+}
+
+fn parse_seed(s: &str) -> Result<u64, String> {
+    parse_whole(s, 0, u64::MAX)
+}
 
 /// `raypick crosscheck` arguments.
 #[derive(Args)]
@@ -13,10 +24,10 @@ pub struct CrosscheckArgs {
     #[command(flatten)]
     scene: SceneArg,
     /// Rays per class (random, camera, orthographic, edge-aimed, vertex-aimed).
-    #[arg(long, default_value_t = 2000)]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_rays, default_value = "2000", value_name = "N")]
     rays: usize,
     /// Seed of the ray generator.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_seed, default_value = "1")]
     seed: u64,
     /// One JSON object per (class, kernel).
     #[arg(long)]

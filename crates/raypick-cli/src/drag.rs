@@ -17,10 +17,10 @@ pub struct DragArgs {
     #[command(flatten)]
     scene: SceneArg,
     /// Where the mouse went down (pixel centres at +0.5, y down).
-    #[arg(long, value_parser = parse_pair, value_name = "X,Y")]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_pair, value_name = "X,Y")]
     pixel: (f32, f32),
     /// Where the mouse went up.
-    #[arg(long, value_parser = parse_pair, value_name = "X2,Y2")]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_pair, value_name = "X2,Y2")]
     to: (f32, f32),
     #[command(flatten)]
     camera: CameraArgs,
@@ -38,10 +38,12 @@ struct DragLine {
 
 /// Runs `drag`.
 pub fn run(args: &DragArgs, out: &mut impl Write) -> Result<(), String> {
+    // The mouse goes down on the image; it may come up outside it.
+    let from = Vec2::from(args.camera.pixel_on_image("--pixel", args.pixel)?);
+    let to = Vec2::from(args.to);
     let mut scene = args.scene.load()?;
     let camera = args.camera.camera(&scene)?;
     let (w, h) = args.camera.size;
-    let (from, to) = (Vec2::from(args.pixel), Vec2::from(args.to));
     let ray = camera.ray_through_pixel(from.x, from.y, w, h);
     let io = super::io_error;
     let Some(hit) = scene.cast_ray(&ray, &RayCastSettings::default()) else {

@@ -13,7 +13,7 @@ use raypick::Backfaces;
 use raypick_eval::idbuffer_bench::{run as measure, IdBenchConfig};
 use serde::Serialize;
 
-use crate::args::SceneArg;
+use crate::args::{parse_non_negative, SceneArg};
 use crate::pick::CameraArgs;
 use crate::render::{write_png, Panel};
 use crate::report::{measured, write_table};
@@ -32,7 +32,7 @@ pub struct IdBufferArgs {
     #[arg(long, value_enum, default_value = "triangle")]
     color_by: ColorBy,
     /// Near plane: view depth in world units (0: everything in front of the eye).
-    #[arg(long, default_value_t = 0.0, value_name = "DEPTH")]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_non_negative, default_value = "0", value_name = "DEPTH")]
     near: f32,
     /// Draw only front faces (of the world-space winding).
     #[arg(long)]

@@ -7,30 +7,43 @@ use glam::Vec3;
 use raypick::idbuffer::IdBufferSettings;
 use raypick::{Camera, Projection, RayCastSettings, Scene};
 
-use crate::args::{parse_pair, parse_size, parse_vec3, KernelArg, SceneArg};
+use crate::args::{parse_fov, parse_pair, parse_size, parse_vec3, KernelArg, SceneArg};
 use crate::json::{describe, HitLine};
 
 /// Camera flags shared by the commands that look through a camera.
 #[derive(Args)]
 pub struct CameraArgs {
     /// Image size in pixels.
-    #[arg(long, value_parser = parse_size, default_value = "800,600", value_name = "W,H")]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_size, default_value = "800,600", value_name = "W,H")]
     pub size: (u32, u32),
     /// Eye position (with --target); without both, the camera frames the scene's bounds from +z.
-    #[arg(long, value_parser = parse_vec3, value_name = "x,y,z", requires = "target")]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_vec3, value_name = "x,y,z", requires = "target")]
     pub eye: Option<Vec3>,
     /// Point looked at.
-    #[arg(long, value_parser = parse_vec3, value_name = "x,y,z", requires = "eye")]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_vec3, value_name = "x,y,z", requires = "eye")]
     pub target: Option<Vec3>,
     /// Up direction.
-    #[arg(long, value_parser = parse_vec3, value_name = "x,y,z", default_value = "0,1,0")]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_vec3, value_name = "x,y,z", default_value = "0,1,0")]
     pub up: Vec3,
     /// Vertical field of view in degrees.
-    #[arg(long, default_value_t = 45.0, value_name = "DEG")]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_fov, default_value = "45", value_name = "DEG")]
     pub fov: f32,
 }
 
 impl CameraArgs {
+    /// `pixel` as given to `flag`, if it lies on the `--size` image
+    /// (`0..=W`, `0..=H`: edges included, pixel centres at +0.5).
+    pub fn pixel_on_image(&self, flag: &str, (x, y): (f32, f32)) -> Result<(f32, f32), String> {
+        let (w, h) = self.size;
+        if (0.0..=w as f32).contains(&x) && (0.0..=h as f32).contains(&y) {
+            Ok((x, y))
+        } else {
+            Err(format!(
+                "{flag} {x},{y} is outside the {w}×{h} image (x from 0 to {w}, y from 0 to {h})"
+            ))
+        }
+    }
+
     /// The camera these flags describe, framing `scene` when no eye is given.
     pub fn camera(&self, scene: &Scene) -> Result<Camera, String> {
         let fov_y = self.fov.to_radians();
@@ -68,7 +81,7 @@ pub struct PickArgs {
     #[command(flatten)]
     scene: SceneArg,
     /// Pixel coordinates (pixel centres at +0.5, y down).
-    #[arg(long, value_parser = parse_pair, value_name = "X,Y")]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_pair, value_name = "X,Y")]
     pixel: (f32, f32),
     #[command(flatten)]
     camera: CameraArgs,
@@ -89,10 +102,10 @@ pub struct PickArgs {
 
 /// Runs `pick`.
 pub fn run(args: &PickArgs, out: &mut impl Write) -> Result<(), String> {
+    let (x, y) = args.camera.pixel_on_image("--pixel", args.pixel)?;
     let scene = args.scene.load()?;
     let camera = args.camera.camera(&scene)?;
     let (w, h) = args.camera.size;
-    let (x, y) = args.pixel;
     let ray = camera.ray_through_pixel(x, y, w, h);
     let (hit, line) = match args.method {
         MethodArg::Ray => {
