@@ -82,6 +82,22 @@ pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
     }
 }
 
+/// Parses `x,y,z` as a direction: three finite numbers, not all zero.
+pub fn parse_direction(s: &str) -> Result<Vec3, String> {
+    parse_vec3(s).and_then(|v| {
+        if v == Vec3::ZERO {
+            Err("a direction cannot be the zero vector".into())
+        } else {
+            Ok(v)
+        }
+    })
+}
+
+/// `v` as the command line writes it: `x,y,z`.
+pub fn format_vec3(v: Vec3) -> String {
+    format!("{},{},{}", v.x, v.y, v.z)
+}
+
 /// Parses `a,b` as two finite numbers.
 pub fn parse_pair(s: &str) -> Result<(f32, f32), String> {
     match parse_floats(s)?.as_slice() {

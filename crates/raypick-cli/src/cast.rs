@@ -1,6 +1,6 @@
 //! `raypick cast`: many world-space rays from a file or standard input.
 
-use std::io::{BufRead, BufReader, Write};
+use std::io::{BufRead, BufReader, Read, Write};
 use std::path::PathBuf;
 
 use clap::Args;
@@ -30,6 +30,9 @@ pub struct CastArgs {
     kernel: KernelArg,
 }
 
+/// Longest line of a ray file, in bytes (eight numbers need under 200).
+const MAX_LINE: usize = 4096;
+
 /// One parsed input line.
 struct RayLine {
     ray: Ray,
@@ -37,7 +40,9 @@ struct RayLine {
     t_max: f32,
 }
 
-fn parse_line(line: &str, number: usize) -> Result<Option<RayLine>, String> {
+/// Parses one line of the ray file: `None` for a blank line or a `#`
+/// comment.
+fn parse_line(line: &str) -> Result<Option<RayLine>, String> {
     let line = line.trim();
     if line.is_empty() || line.starts_with('#') {
         return Ok(None);
@@ -46,13 +51,17 @@ fn parse_line(line: &str, number: usize) -> Result<Option<RayLine>, String> {
         .split_whitespace()
         .map(|f| {
             f.parse::<f32>()
-                .map_err(|_| format!("line {number}: '{f}' is not a number"))
+                .map_err(|_| format!("'{f}' is not a number"))
         })
         .collect::<Result<_, _>>()?;
     let (t_min, t_max) = match values.len() {
         6 => (0.0, f32::INFINITY),
         8 => (values[6], values[7]),
-        n => return Err(format!("line {number}: expected 6 or 8 numbers, got {n}")),
+        n => {
+            return Err(format!(
+                "expected 6 or 8 numbers (ox oy oz dx dy dz [t_min t_max]), got {n}"
+            ))
+        }
     };
     Ok(Some(RayLine {
         ray: Ray::new(
@@ -67,18 +76,38 @@ fn parse_line(line: &str, number: usize) -> Result<Option<RayLine>, String> {
 /// Runs `cast`.
 pub fn run(args: &CastArgs, out: &mut impl Write) -> Result<(), String> {
     let scene = args.scene.load()?;
-    let input: Box<dyn BufRead> = if args.rays.as_os_str() == "-" {
+    let mut input: Box<dyn BufRead> = if args.rays.as_os_str() == "-" {
         Box::new(BufReader::new(std::io::stdin()))
     } else {
-        let file =
-            std::fs::File::open(&args.rays).map_err(|e| format!("{}: {e}", args.rays.display()))?;
+        let file = std::fs::File::open(&args.rays)
+            .map_err(|e| format!("--rays {}: {e}", args.rays.display()))?;
         Box::new(BufReader::new(file))
     };
     let io = super::io_error;
+    let name = if args.rays.as_os_str() == "-" {
+        "standard input".to_string()
+    } else {
+        args.rays.display().to_string()
+    };
     let mut index = 0;
-    for (number, line) in input.lines().enumerate() {
-        let line = line.map_err(io)?;
-        let Some(parsed) = parse_line(&line, number + 1)? else {
+    let mut bytes = Vec::new();
+    for number in 1.. {
+        let at = |e: String| format!("--rays {name}, line {number}: {e}");
+        bytes.clear();
+        // A line is read only up to MAX_LINE bytes: a file without line
+        // breaks (`/dev/zero`) is refused, not read into memory.
+        let read = (&mut input)
+            .take(MAX_LINE as u64 + 1)
+            .read_until(b'\n', &mut bytes)
+            .map_err(|e| at(e.to_string()))?;
+        if read == 0 {
+            break;
+        }
+        if bytes.len() > MAX_LINE {
+            return Err(at(format!("longer than {MAX_LINE} bytes")));
+        }
+        let line = std::str::from_utf8(&bytes).map_err(|_| at("not UTF-8 text".into()))?;
+        let Some(parsed) = parse_line(line).map_err(at)? else {
             continue;
         };
         let settings = RayCastSettings::default()

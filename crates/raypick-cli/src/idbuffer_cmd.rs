@@ -15,7 +15,7 @@ use serde::Serialize;
 
 use crate::args::{parse_non_negative, SceneArg};
 use crate::pick::CameraArgs;
-use crate::render::{write_png, Panel};
+use crate::png_out::{Panel, PngOut};
 use crate::report::{measured, write_table};
 
 /// `raypick idbuffer` arguments.
@@ -114,6 +114,7 @@ pub fn run(args: &IdBufferArgs, out: &mut impl Write) -> Result<(), String> {
     if args.bench {
         return bench(args, out);
     }
+    let png = PngOut::create("--out", &args.out)?;
     let scene = args.scene.load()?;
     let camera = args.camera.camera(&scene)?;
     let (w, h) = args.camera.size;
@@ -132,7 +133,7 @@ pub fn run(args: &IdBufferArgs, out: &mut impl Write) -> Result<(), String> {
         pixels: false_colors(&buffer, args.color_by),
         label: String::new(),
     };
-    write_png(&args.out, (w, h), 1, &[panel])?;
+    png.write((w, h), 1, &[panel])?;
     let summary = Summary {
         width: w,
         height: h,

@@ -6,12 +6,12 @@ mod accuracy_cmd;
 mod args;
 mod bench;
 mod cast;
-
 mod crosscheck_cmd;
 mod drag;
 mod idbuffer_cmd;
 mod json;
 mod pick;
+mod png_out;
 mod render;
 mod report;
 mod scene_cmd;
@@ -24,7 +24,7 @@ use clap::{Parser, Subcommand};
 
 /// Ray-cast picking and scene queries.
 #[derive(Parser)]
-#[command(name = "raypick", version, about)]
+#[command(name = "raypick", version, about, arg_required_else_help = true)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -86,14 +86,35 @@ fn io_error(e: std::io::Error) -> String {
     }
 }
 
+/// A clap error on one line: its message and the details clap puts on the
+/// lines below (the missing arguments, a tip), without the usage.
+fn one_line(message: &str) -> String {
+    let mut line = String::new();
+    for part in message
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+        .filter(|l| !l.is_empty())
+    {
+        if !line.is_empty() {
+            line += if line.ends_with(':') { " " } else { "; " };
+        }
+        line += part.trim_start_matches("error: ");
+    }
+    line
+}
+
 /// Runs the command line; never panics on bad input.
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
+        Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            // `raypick` alone: the usage, on standard error, as a mistake.
+            eprint!("{}", e.render());
+            return ExitCode::from(2);
+        }
         Err(e) if e.use_stderr() => {
-            let message = e.to_string();
-            let first = message.lines().next().unwrap_or("invalid arguments");
-            eprintln!("raypick: {}", first.trim_start_matches("error: "));
+            eprintln!("raypick: {}", one_line(&e.render().to_string()));
             return ExitCode::from(2);
         }
         Err(e) => {

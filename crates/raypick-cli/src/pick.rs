@@ -5,9 +5,12 @@ use std::io::Write;
 use clap::{Args, ValueEnum};
 use glam::Vec3;
 use raypick::idbuffer::IdBufferSettings;
-use raypick::{Camera, Projection, RayCastSettings, Scene};
+use raypick::{Camera, CameraError, Projection, RayCastSettings, Scene};
 
-use crate::args::{parse_fov, parse_pair, parse_size, parse_vec3, KernelArg, SceneArg};
+use crate::args::{
+    format_vec3, parse_direction, parse_fov, parse_pair, parse_size, parse_vec3, KernelArg,
+    SceneArg,
+};
 use crate::json::{describe, HitLine};
 
 /// Camera flags shared by the commands that look through a camera.
@@ -23,7 +26,7 @@ pub struct CameraArgs {
     #[arg(long, allow_hyphen_values = true, value_parser = parse_vec3, value_name = "x,y,z", requires = "eye")]
     pub target: Option<Vec3>,
     /// Up direction.
-    #[arg(long, allow_hyphen_values = true, value_parser = parse_vec3, value_name = "x,y,z", default_value = "0,1,0")]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_direction, value_name = "x,y,z", default_value = "0,1,0")]
     pub up: Vec3,
     /// Vertical field of view in degrees.
     #[arg(long, allow_hyphen_values = true, value_parser = parse_fov, default_value = "45", value_name = "DEG")]
@@ -47,21 +50,48 @@ impl CameraArgs {
     /// The camera these flags describe, framing `scene` when no eye is given.
     pub fn camera(&self, scene: &Scene) -> Result<Camera, String> {
         let fov_y = self.fov.to_radians();
-        let projection = Projection::Perspective { fov_y };
         let (eye, target) = match (self.eye, self.target) {
             (Some(eye), Some(target)) => (eye, target),
             _ => {
                 let b = scene.world_bounds();
                 if !b.is_valid() {
-                    return Err("the scene is empty".into());
+                    return Err("the scene is empty: nothing to frame".into());
                 }
                 let radius = ((b.max - b.min).length() * 0.5).max(f32::MIN_POSITIVE);
                 // The bounding sphere fits the vertical field of view, 5 % margin.
                 let distance = radius / (fov_y * 0.5).sin() * 1.05;
-                (b.center() + Vec3::Z * distance, b.center())
+                let eye = b.center() + Vec3::Z * distance;
+                if !eye.is_finite() {
+                    return Err(format!(
+                        "the scene's bounds {:?} .. {:?} are too large to frame from +z: give --eye and --target",
+                        b.min.to_array(),
+                        b.max.to_array()
+                    ));
+                }
+                (eye, b.center())
             }
         };
-        Camera::look_at(eye, target, self.up, projection).map_err(|e| e.to_string())
+        self.look_at(eye, target)
+    }
+
+    /// The camera at `eye` looking at `target` with these flags' `--up` and
+    /// `--fov`; an error names the flags at fault.
+    pub fn look_at(&self, eye: Vec3, target: Vec3) -> Result<Camera, String> {
+        let projection = Projection::Perspective {
+            fov_y: self.fov.to_radians(),
+        };
+        Camera::look_at(eye, target, self.up, projection).map_err(|e| match e {
+            CameraError::Degenerate if eye == target => format!(
+                "--eye and --target are the same point {}: the camera looks nowhere",
+                format_vec3(eye)
+            ),
+            CameraError::Degenerate => format!(
+                "--up {} is parallel to the view direction {}: give an up that is not",
+                format_vec3(self.up),
+                format_vec3(target - eye)
+            ),
+            e => format!("--fov {}: {e}", self.fov),
+        })
     }
 }
 

@@ -4,16 +4,17 @@
 //! the frames of every tangent method, side by side.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 use glam::Vec3;
 use raypick::normal_map::{HeightMap, NormalMap, NormalMapConvention};
 use raypick::shapes::{teapot_mesh, DEFAULT_TEAPOT_SUBDIVISIONS};
-use raypick::{Camera, Hit, Mesh, Model, Projection, RayCastSettings, Scene, TangentMethod};
+use raypick::{Camera, Hit, Mesh, Model, RayCastSettings, Scene, TangentMethod};
 
-use crate::args::SceneArg;
+use crate::args::{check_image_size, SceneArg};
 use crate::pick::CameraArgs;
+use crate::png_out::{Panel, PngOut};
 
 /// `raypick render` arguments.
 #[derive(Args)]
@@ -130,49 +131,6 @@ fn render(
     pixels
 }
 
-/// A panel of a picture: RGB8 pixels and a label drawn at its top left.
-pub(crate) struct Panel {
-    pub pixels: Vec<u8>,
-    pub label: String,
-}
-
-/// Writes `panels` (each `size`) in a grid of `columns` to a PNG, with their
-/// labels.
-pub(crate) fn write_png(
-    path: &Path,
-    size: (u32, u32),
-    columns: u32,
-    panels: &[Panel],
-) -> Result<(), String> {
-    use plotters::prelude::*;
-    let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
-    let columns = columns.clamp(1, panels.len().max(1) as u32);
-    let rows = (panels.len() as u32).div_ceil(columns);
-    let (w, h) = (size.0 * columns, size.1 * rows.max(1));
-    let mut backend = BitMapBackend::new(path, (w, h));
-    for (k, panel) in panels.iter().enumerate() {
-        let (col, row) = (k as u32 % columns, k as u32 / columns);
-        let at = ((col * size.0) as i32, (row * size.1) as i32);
-        backend
-            .blit_bitmap(at, size, &panel.pixels)
-            .map_err(|e| err(&e))?;
-    }
-    let root = backend.into_drawing_area();
-    let font = ("sans-serif", (size.1 / 14).clamp(10, 28))
-        .into_font()
-        .color(&WHITE);
-    for (k, panel) in panels.iter().enumerate() {
-        if panel.label.is_empty() {
-            continue;
-        }
-        let (col, row) = (k as u32 % columns, k as u32 / columns);
-        let at = ((col * size.0 + 8) as i32, (row * size.1 + 6) as i32);
-        root.draw(&Text::new(panel.label.as_str(), at, font.clone()))
-            .map_err(|e| err(&e))?;
-    }
-    root.present().map_err(|e| err(&e))
-}
-
 /// The teapot mesh with tangents from `method`, or with the exact patch
 /// tangents it carries (`None`).
 fn teapot_with(method: Option<TangentMethod>) -> Result<Mesh, String> {
@@ -198,10 +156,19 @@ const FIGURE4: [(Option<TangentMethod>, &str); 6] = [
     (None, "exact patch ∂P/∂s"),
 ];
 
+/// Panels across Figure 4.
+const FIGURE4_COLUMNS: u32 = 3;
+
 /// Runs `render`.
 pub fn run(args: &RenderArgs, out: &mut impl Write) -> Result<(), String> {
     let size = args.camera.size;
     let io = super::io_error;
+    if args.figure4 {
+        let rows = FIGURE4.len().div_ceil(FIGURE4_COLUMNS as usize) as u64;
+        check_image_size(FIGURE4_COLUMNS as u64 * size.0 as u64, rows * size.1 as u64)
+            .map_err(|e| format!("--figure4 --size {},{}: {e}", size.0, size.1))?;
+    }
+    let png = PngOut::create("--out", &args.out)?;
     if args.figure4 {
         let bump = procedural_bump()?;
         let mut panels = Vec::with_capacity(FIGURE4.len());
@@ -214,22 +181,16 @@ pub fn run(args: &RenderArgs, out: &mut impl Write) -> Result<(), String> {
             let camera = match args.camera.eye {
                 Some(_) => args.camera.camera(&scene)?,
                 // A three-quarter view from above, the spout to the right.
-                None => Camera::look_at(
-                    Vec3::new(1.25, 2.0, 3.3),
-                    Vec3::new(0.12, 0.68, 0.0),
-                    args.camera.up,
-                    Projection::Perspective {
-                        fov_y: args.camera.fov.to_radians(),
-                    },
-                )
-                .map_err(|e| e.to_string())?,
+                None => args
+                    .camera
+                    .look_at(Vec3::new(1.25, 2.0, 3.3), Vec3::new(0.12, 0.68, 0.0))?,
             };
             panels.push(Panel {
                 pixels: render(&scene, &camera, size, Some(&bump)),
                 label: label.to_string(),
             });
         }
-        write_png(&args.out, size, 3, &panels)?;
+        png.write(size, FIGURE4_COLUMNS, &panels)?;
     } else {
         let scene = args.scene.load()?;
         let camera = args.camera.camera(&scene)?;
@@ -241,7 +202,7 @@ pub fn run(args: &RenderArgs, out: &mut impl Write) -> Result<(), String> {
             pixels: render(&scene, &camera, size, bump.as_ref()),
             label: String::new(),
         };
-        write_png(&args.out, size, 1, &[panel])?;
+        png.write(size, 1, &[panel])?;
     }
     writeln!(out, "wrote {}", args.out.display()).map_err(io)
 }
@@ -249,6 +210,7 @@ pub fn run(args: &RenderArgs, out: &mut impl Write) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use raypick::Projection;
 
     fn pixel(pixels: &[u8], width: u32, x: u32, y: u32) -> [u8; 3] {
         let i = 3 * (y * width + x) as usize;
