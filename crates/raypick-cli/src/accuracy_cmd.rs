@@ -6,6 +6,7 @@ use std::io::Write;
 
 use raypick_eval::accuracy::{run as run_experiment, write_charts, AccuracyConfig};
 
+use crate::json::to_line;
 use crate::AccuracyArgs;
 
 /// Runs the experiment: prints the table (or one JSON line per row with
@@ -27,8 +28,7 @@ pub fn run(args: &AccuracyArgs, out: &mut impl Write) -> Result<(), String> {
     let io = super::io_error;
     if args.json {
         for row in &table.rows {
-            let line = serde_json::to_string(row).map_err(|e| e.to_string())?;
-            writeln!(out, "{line}").map_err(io)?;
+            writeln!(out, "{}", to_line(row)?).map_err(io)?;
         }
     } else {
         write!(out, "{table}").map_err(io)?;

@@ -8,7 +8,7 @@ use glam::Vec3;
 use raypick::{Ray, RayCastSettings};
 
 use crate::args::{KernelArg, SceneArg};
-use crate::json::{describe, HitLine};
+use crate::json::{describe, to_line, AllHitsLine, HitLine};
 
 /// `raypick cast` arguments.
 #[derive(Args)]
@@ -22,7 +22,7 @@ pub struct CastArgs {
     #[arg(long)]
     json: bool,
     /// Every hit along each ray, sorted by (t, instance, triangle), as
-    /// `{"ray":i,"hits":[...]}` (JSON) or one indented line per hit.
+    /// `{"ray":i,"hit":true,"hits":[...]}` (JSON) or one indented line per hit.
     #[arg(long)]
     all: bool,
     /// Triangle kernel.
@@ -117,12 +117,8 @@ pub fn run(args: &CastArgs, out: &mut impl Write) -> Result<(), String> {
         if args.all {
             let hits = scene.cast_ray_all(&parsed.ray, &settings);
             if args.json {
-                let lines: Vec<HitLine> = hits
-                    .iter()
-                    .map(|h| HitLine::new(index, Some(h), &scene))
-                    .collect();
-                let v = serde_json::json!({ "ray": index, "hits": lines });
-                writeln!(out, "{v}").map_err(io)?;
+                let line = to_line(&AllHitsLine::new(index, &hits, &scene))?;
+                writeln!(out, "{line}").map_err(io)?;
             } else {
                 writeln!(out, "ray {index}: {} hits", hits.len()).map_err(io)?;
                 for h in &hits {
@@ -132,8 +128,7 @@ pub fn run(args: &CastArgs, out: &mut impl Write) -> Result<(), String> {
         } else {
             let hit = scene.cast_ray(&parsed.ray, &settings);
             if args.json {
-                let line = serde_json::to_string(&HitLine::new(index, hit.as_ref(), &scene))
-                    .map_err(|e| e.to_string())?;
+                let line = to_line(&HitLine::new(index, hit.as_ref(), &scene))?;
                 writeln!(out, "{line}").map_err(io)?;
             } else {
                 match &hit {

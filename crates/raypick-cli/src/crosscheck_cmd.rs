@@ -34,6 +34,24 @@ pub struct CrosscheckArgs {
     json: bool,
 }
 
+/// One line of `crosscheck --json`: one (ray class, kernel) of the report.
+#[cfg(feature = "embree")]
+#[derive(serde::Serialize)]
+struct CrosscheckLine {
+    class: &'static str,
+    kernel: &'static str,
+    rays: usize,
+    agree: usize,
+    ties: usize,
+    disagreements: usize,
+    imprecise: usize,
+    raypick_leaks: usize,
+    embree_leaks: usize,
+    max_rel_t: f64,
+    max_du: f64,
+    max_dv: f64,
+}
+
 /// Runs `crosscheck`.
 #[cfg(feature = "embree")]
 pub fn run(args: &CrosscheckArgs, out: &mut impl Write) -> Result<(), String> {
@@ -42,13 +60,21 @@ pub fn run(args: &CrosscheckArgs, out: &mut impl Write) -> Result<(), String> {
     let io = super::io_error;
     if args.json {
         for r in &report.rows {
-            let line = serde_json::json!({
-                "class": r.class.name(), "kernel": r.kernel_name(), "rays": r.rays, "agree": r.agree,
-                "ties": r.ties, "disagreements": r.disagreements.len(), "imprecise": r.imprecise.len(),
-                "raypick_leaks": r.raypick_leaks, "embree_leaks": r.embree_leaks,
-                "max_rel_t": r.max_rel_t, "max_du": r.max_du, "max_dv": r.max_dv,
-            });
-            writeln!(out, "{line}").map_err(io)?;
+            let line = CrosscheckLine {
+                class: r.class.name(),
+                kernel: r.kernel_name(),
+                rays: r.rays,
+                agree: r.agree,
+                ties: r.ties,
+                disagreements: r.disagreements.len(),
+                imprecise: r.imprecise.len(),
+                raypick_leaks: r.raypick_leaks,
+                embree_leaks: r.embree_leaks,
+                max_rel_t: r.max_rel_t,
+                max_du: r.max_du,
+                max_dv: r.max_dv,
+            };
+            writeln!(out, "{}", crate::json::to_line(&line)?).map_err(io)?;
         }
     } else {
         write!(out, "{report}").map_err(io)?;

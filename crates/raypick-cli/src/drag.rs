@@ -9,6 +9,7 @@ use raypick::{RayCastSettings, Trackball};
 use serde::Serialize;
 
 use crate::args::{parse_pair, SceneArg};
+use crate::json::{to_line, HitObject};
 use crate::pick::CameraArgs;
 
 /// `raypick drag` arguments.
@@ -24,16 +25,24 @@ pub struct DragArgs {
     to: (f32, f32),
     #[command(flatten)]
     camera: CameraArgs,
-    /// One JSON line: `{"instance":..,"before":[12],"after":[12]}` (column-major 3×4).
+    /// One JSON line: `{"hit":true,` the picked hit's fields `,"before":[12],"after":[12]}`
+    /// (column-major 3×4), or `{"hit":false}`.
     #[arg(long)]
     json: bool,
 }
 
+/// What `drag --json` prints: `{"hit":false}` on a miss; on a hit, the
+/// hit picked (before the drag) and the instance's `world_from_local`
+/// before and after, column-major 3×4.
 #[derive(Serialize)]
 struct DragLine {
-    instance: u32,
-    before: [f32; 12],
-    after: [f32; 12],
+    hit: bool,
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pick: Option<HitObject>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    before: Option<[f32; 12]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    after: Option<[f32; 12]>,
 }
 
 /// Runs `drag`.
@@ -48,7 +57,13 @@ pub fn run(args: &DragArgs, out: &mut impl Write) -> Result<(), String> {
     let io = super::io_error;
     let Some(hit) = scene.cast_ray(&ray, &RayCastSettings::default()) else {
         return if args.json {
-            writeln!(out, "{{\"hit\":false}}").map_err(io)
+            let miss = DragLine {
+                hit: false,
+                pick: None,
+                before: None,
+                after: None,
+            };
+            writeln!(out, "{}", to_line(&miss)?).map_err(io)
         } else {
             writeln!(
                 out,
@@ -58,30 +73,29 @@ pub fn run(args: &DragArgs, out: &mut impl Write) -> Result<(), String> {
             .map_err(io)
         };
     };
+    let picked = HitObject::new(&hit, &scene);
     let before = scene
         .instance(hit.instance)
         .map(|i| i.world_from_local)
-        .ok_or("picked instance vanished")?;
+        .ok_or("picked instance vanished")?
+        .to_cols_array();
     let after = scene
         .drag_instance(hit.instance, &Trackball::new(camera, h), from, to)
-        .map_err(|e| e.to_string())?;
-    let line = DragLine {
-        instance: hit.instance.0,
-        before: before.to_cols_array(),
-        after: after.to_cols_array(),
-    };
+        .map_err(|e| e.to_string())?
+        .to_cols_array();
     if args.json {
-        writeln!(
-            out,
-            "{}",
-            serde_json::to_string(&line).map_err(|e| e.to_string())?
-        )
-        .map_err(io)
+        let line = DragLine {
+            hit: true,
+            pick: Some(picked),
+            before: Some(before),
+            after: Some(after),
+        };
+        writeln!(out, "{}", to_line(&line)?).map_err(io)
     } else {
         writeln!(
             out,
-            "instance {} (triangle {})\n  before {:?}\n  after  {:?}",
-            line.instance, hit.triangle, line.before, line.after
+            "instance {} (triangle {})\n  before {before:?}\n  after  {after:?}",
+            hit.instance.0, hit.triangle
         )
         .map_err(io)
     }

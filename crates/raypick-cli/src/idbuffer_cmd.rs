@@ -14,6 +14,7 @@ use raypick_eval::idbuffer_bench::{run as measure, IdBenchConfig};
 use serde::Serialize;
 
 use crate::args::{parse_non_negative, SceneArg};
+use crate::json::to_line;
 use crate::pick::CameraArgs;
 use crate::png_out::{Panel, PngOut};
 use crate::report::{measured, write_table};
@@ -144,8 +145,7 @@ pub fn run(args: &IdBufferArgs, out: &mut impl Write) -> Result<(), String> {
         out: &args.out.to_string_lossy(),
     };
     if args.json {
-        let line = serde_json::to_string(&summary).map_err(|e| e.to_string())?;
-        writeln!(out, "{line}").map_err(io)
+        writeln!(out, "{}", to_line(&summary)?).map_err(io)
     } else {
         writeln!(
             out,

@@ -1,23 +1,47 @@
-//! The line formats other programs parse (README, "The command"): keep field names stable.
+//! The JSON objects the command prints, one type per object of
+//! docs/json.md: a hit is serialised by [`HitObject`] alone, whether it
+//! stands in a ray's line (`pick`, `cast`), in a list (`cast --all`) or in a
+//! drag's result. Numbers are written from the f32 they are (shortest
+//! round-trip digits), keys in the order of the fields.
 
 use glam::Vec3;
 use raypick::{Hit, InstanceId, Scene, Source};
 use serde::Serialize;
 
-/// One line of `cast --json` (and the output of `pick --json`).
+/// One line of `cast --json`, and the output of `pick --json`: the ray's
+/// index, whether it hit, and the hit's fields when it did.
 #[derive(Serialize)]
 pub struct HitLine {
     ray: usize,
     hit: bool,
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
-    body: Option<HitBody>,
+    body: Option<HitObject>,
+}
+
+/// One line of `cast --all --json`: every hit along the ray, nearest first.
+#[derive(Serialize)]
+pub struct AllHitsLine {
+    ray: usize,
+    hit: bool,
+    hits: Vec<HitObject>,
+}
+
+impl AllHitsLine {
+    /// The line for ray `ray` with its hits, sorted as the query sorts them.
+    pub fn new(ray: usize, hits: &[Hit], scene: &Scene) -> Self {
+        Self {
+            ray,
+            hit: !hits.is_empty(),
+            hits: hits.iter().map(|h| HitObject::new(h, scene)).collect(),
+        }
+    }
 }
 
 /// The fields of a hit. A method that cannot give a field leaves it out
 /// (an ID-buffer pick without barycentrics has no `t`, `u`, `v`, `point`,
 /// `uv` or frame).
 #[derive(Serialize)]
-struct HitBody {
+pub struct HitObject {
     instance: u32,
     /// `{"node": n, "primitive": p}`, `{"model": k}`, or `null` for
     /// instances made in code.
@@ -52,7 +76,7 @@ impl HitLine {
         Self {
             ray,
             hit: hit.is_some(),
-            body: hit.map(|h| HitBody::new(h, scene)),
+            body: hit.map(|h| HitObject::new(h, scene)),
         }
     }
 
@@ -78,7 +102,7 @@ impl HitLine {
         Self {
             ray,
             hit: true,
-            body: Some(HitBody {
+            body: Some(HitObject {
                 instance: instance.0,
                 source: source_of(instance, scene),
                 triangle,
@@ -103,8 +127,9 @@ fn source_of(instance: InstanceId, scene: &Scene) -> Source {
     scene.instance(instance).map_or(Source::Code, |i| i.source)
 }
 
-impl HitBody {
-    fn new(h: &Hit, scene: &Scene) -> Self {
+impl HitObject {
+    /// The object of `h`, its source looked up in `scene`.
+    pub fn new(h: &Hit, scene: &Scene) -> Self {
         Self {
             instance: h.instance.0,
             source: source_of(h.instance, scene),
@@ -122,6 +147,11 @@ impl HitBody {
             handedness: h.frame.map(|f| f.handedness),
         }
     }
+}
+
+/// Serialises one JSON object to a line (without the line break).
+pub fn to_line(value: &impl Serialize) -> Result<String, String> {
+    serde_json::to_string(value).map_err(|e| e.to_string())
 }
 
 /// Human-readable lines for a hit.

@@ -11,7 +11,7 @@ use crate::args::{
     format_vec3, parse_direction, parse_fov, parse_pair, parse_size, parse_vec3, KernelArg,
     SceneArg,
 };
-use crate::json::{describe, HitLine};
+use crate::json::{describe, to_line, HitLine};
 
 /// Camera flags shared by the commands that look through a camera.
 #[derive(Args)]
@@ -161,8 +161,7 @@ pub fn run(args: &PickArgs, out: &mut impl Write) -> Result<(), String> {
     };
     let io = super::io_error;
     if args.json {
-        let line = serde_json::to_string(&line).map_err(|e| e.to_string())?;
-        writeln!(out, "{line}").map_err(io)
+        writeln!(out, "{}", to_line(&line)?).map_err(io)
     } else {
         match (&hit, line.instance_and_triangle()) {
             (Some(h), _) => writeln!(out, "{}", describe(h, &scene)).map_err(io),

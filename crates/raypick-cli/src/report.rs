@@ -6,6 +6,8 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use crate::json::to_line;
+
 /// Runs `measure`, which reports each row as it is measured; with `json`,
 /// each row goes to `out` as a JSON line. The first error writing stops the
 /// lines and is returned after the measurement.
@@ -17,9 +19,8 @@ pub fn measured<R: Serialize, T>(
     let mut written = Ok(());
     let report = measure(&mut |row: &R| {
         if json && written.is_ok() {
-            written = serde_json::to_string(row)
-                .map_err(|e| e.to_string())
-                .and_then(|line| writeln!(out, "{line}").map_err(crate::io_error));
+            written =
+                to_line(row).and_then(|line| writeln!(out, "{line}").map_err(crate::io_error));
         }
     });
     written.map(|()| report)

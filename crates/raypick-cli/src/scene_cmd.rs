@@ -3,10 +3,11 @@
 use std::io::Write;
 
 use clap::Args;
-use raypick::Source;
+use raypick::{Aabb, Source};
 use serde::Serialize;
 
 use crate::args::SceneArg;
+use crate::json::to_line;
 
 /// `raypick scene` arguments.
 #[derive(Args)]
@@ -27,8 +28,8 @@ struct InstanceLine {
     world_from_local: [f32; 12],
     triangles: usize,
     mirrored: bool,
-    bounds_min: [f32; 3],
-    bounds_max: [f32; 3],
+    bounds_min: Option<[f32; 3]>,
+    bounds_max: Option<[f32; 3]>,
 }
 
 #[derive(Serialize)]
@@ -38,8 +39,26 @@ struct Summary {
     instances: usize,
     unique_triangles: usize,
     instanced_triangles: usize,
-    bounds_min: [f32; 3],
-    bounds_max: [f32; 3],
+    bounds_min: Option<[f32; 3]>,
+    bounds_max: Option<[f32; 3]>,
+}
+
+/// The corners of `b`, or `None` for bounds that are empty or not finite
+/// (JSON `null`, never a NaN).
+fn corners(b: Aabb) -> (Option<[f32; 3]>, Option<[f32; 3]>) {
+    if b.is_valid() && b.min.is_finite() && b.max.is_finite() {
+        (Some(b.min.to_array()), Some(b.max.to_array()))
+    } else {
+        (None, None)
+    }
+}
+
+/// Bounds as the text output shows them.
+fn bounds_text(min: Option<[f32; 3]>, max: Option<[f32; 3]>) -> String {
+    match (min, max) {
+        (Some(min), Some(max)) => format!("{min:?} .. {max:?}"),
+        _ => "none".into(),
+    }
 }
 
 /// Runs `scene`.
@@ -49,7 +68,8 @@ pub fn run(args: &SceneArgs, out: &mut impl Write) -> Result<(), String> {
     let lines: Vec<InstanceLine> = scene
         .instances()
         .map(|(id, inst)| {
-            let b = scene.instance_bounds(id).unwrap_or(raypick::Aabb::EMPTY);
+            let (bounds_min, bounds_max) =
+                corners(scene.instance_bounds(id).unwrap_or(Aabb::EMPTY));
             InstanceLine {
                 instance: id.0,
                 model: inst.model.0,
@@ -59,12 +79,12 @@ pub fn run(args: &SceneArgs, out: &mut impl Write) -> Result<(), String> {
                     .model(inst.model)
                     .map_or(0, |m| m.mesh().triangles().len()),
                 mirrored: inst.is_mirrored(),
-                bounds_min: b.min.to_array(),
-                bounds_max: b.max.to_array(),
+                bounds_min,
+                bounds_max,
             }
         })
         .collect();
-    let b = scene.world_bounds();
+    let (bounds_min, bounds_max) = corners(scene.world_bounds());
     let summary = Summary {
         notes,
         models: scene.models().len(),
@@ -75,35 +95,24 @@ pub fn run(args: &SceneArgs, out: &mut impl Write) -> Result<(), String> {
             .map(|m| m.mesh().triangles().len())
             .sum(),
         instanced_triangles: scene.instanced_triangles(),
-        bounds_min: b.min.to_array(),
-        bounds_max: b.max.to_array(),
+        bounds_min,
+        bounds_max,
     };
     if args.json {
         for l in &lines {
-            writeln!(
-                out,
-                "{}",
-                serde_json::to_string(l).map_err(|e| e.to_string())?
-            )
-            .map_err(io)?;
+            writeln!(out, "{}", to_line(l)?).map_err(io)?;
         }
-        writeln!(
-            out,
-            "{}",
-            serde_json::to_string(&summary).map_err(|e| e.to_string())?
-        )
-        .map_err(io)?;
+        writeln!(out, "{}", to_line(&summary)?).map_err(io)?;
         return Ok(());
     }
     writeln!(
         out,
-        "{} models, {} instances, {} unique triangles, {} instanced; bounds {:?} .. {:?}",
+        "{} models, {} instances, {} unique triangles, {} instanced; bounds {}",
         summary.models,
         summary.instances,
         summary.unique_triangles,
         summary.instanced_triangles,
-        summary.bounds_min,
-        summary.bounds_max
+        bounds_text(summary.bounds_min, summary.bounds_max)
     )
     .map_err(io)?;
     for note in &summary.notes {
@@ -113,7 +122,7 @@ pub fn run(args: &SceneArgs, out: &mut impl Write) -> Result<(), String> {
         let m = &l.world_from_local;
         writeln!(
             out,
-            "instance {:>4}  model {:>3}  {:<24} {:>8} tris{}  translation [{}, {}, {}]  bounds {:?} .. {:?}",
+            "instance {:>4}  model {:>3}  {:<24} {:>8} tris{}  translation [{}, {}, {}]  bounds {}",
             l.instance,
             l.model,
             l.source.to_string(),
@@ -122,8 +131,7 @@ pub fn run(args: &SceneArgs, out: &mut impl Write) -> Result<(), String> {
             m[9],
             m[10],
             m[11],
-            l.bounds_min,
-            l.bounds_max
+            bounds_text(l.bounds_min, l.bounds_max)
         )
         .map_err(io)?;
     }

@@ -6,6 +6,7 @@ use std::io::Write;
 
 use raypick_eval::tangent_experiment::{chart, run as measure, summary, table};
 
+use crate::json::to_line;
 use crate::AccuracyArgs;
 
 /// Runs `accuracy --tangents`.
@@ -14,9 +15,7 @@ pub fn run(args: &AccuracyArgs, out: &mut impl Write) -> Result<(), String> {
     let mut written = Ok(());
     let rows = measure(args.quick, |row| {
         if args.json && written.is_ok() {
-            written = serde_json::to_string(row)
-                .map_err(|e| e.to_string())
-                .and_then(|line| writeln!(out, "{line}").map_err(io));
+            written = to_line(row).and_then(|line| writeln!(out, "{line}").map_err(io));
         }
     });
     written?;
