@@ -1,6 +1,9 @@
-//! Running the built `raypick` in the command's tests.
+//! Running the built `raypick` in the command's tests, and the JSON
+//! schema of docs/json.md.
 
 #![allow(dead_code)] // each test file uses its own part
+
+pub mod schema;
 
 use std::io::Write;
 use std::process::{Command, Output, Stdio};
