@@ -1,17 +1,20 @@
 //! `raypick accuracy` without `--tangents`: the speed-versus-accuracy
-//! experiment of [`raypick::accuracy`] (every picking method against an f64
-//! reference far from the origin), its table and its two charts.
+//! experiment of [`raypick_eval::accuracy`] (every picking method against an
+//! f64 reference far from the origin), its table and its two charts.
 
 use std::io::Write;
 
-use raypick_eval::accuracy::{run as run_experiment, write_charts, AccuracyConfig};
+use raypick_eval::accuracy::{run_with_progress, write_charts, AccuracyConfig};
 
 use crate::json::to_line;
+use crate::out_dir::OutDir;
+use crate::progress;
 use crate::AccuracyArgs;
 
 /// Runs the experiment: prints the table (or one JSON line per row with
 /// `--json`) and writes `accuracy.svg` and `precision.svg` to `--out-dir`.
 pub fn run(args: &AccuracyArgs, out: &mut impl Write) -> Result<(), String> {
+    let mut dir = OutDir::prepare(&args.out_dir)?;
     let defaults = AccuracyConfig::default();
     let config = if args.quick {
         // A fifth of the rays and three timed passes: seconds, not minutes.
@@ -24,7 +27,13 @@ pub fn run(args: &AccuracyArgs, out: &mut impl Write) -> Result<(), String> {
     } else {
         defaults
     };
-    let table = run_experiment(&config).map_err(|e| e.to_string())?;
+    let bar = progress::bar(0, "accuracy");
+    let table = run_with_progress(&config, |done, total| {
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
+    })
+    .map_err(|e| e.to_string())?;
+    bar.finish_and_clear();
     let io = super::io_error;
     if args.json {
         for row in &table.rows {
@@ -33,12 +42,9 @@ pub fn run(args: &AccuracyArgs, out: &mut impl Write) -> Result<(), String> {
     } else {
         write!(out, "{table}").map_err(io)?;
     }
-    std::fs::create_dir_all(&args.out_dir)
-        .map_err(|e| format!("{}: {e}", args.out_dir.display()))?;
-    write_charts(
-        &table,
-        &args.out_dir.join("accuracy.svg"),
-        &args.out_dir.join("precision.svg"),
-    )
-    .map_err(|e| e.to_string())
+    let (accuracy, precision) = (dir.path("accuracy.svg"), dir.path("precision.svg"));
+    write_charts(&table, &accuracy, &precision).map_err(|e| e.to_string())?;
+    dir.wrote(accuracy);
+    dir.wrote(precision);
+    dir.report(args.json, out)
 }

@@ -6,6 +6,11 @@ use clap::{Args, ValueEnum};
 use glam::Vec3;
 use raypick::{Kernel, LoadOptions, Scene};
 
+use crate::progress;
+
+/// Scene files of this many bytes or more are loaded under a spinner.
+const LARGE_FILE: u64 = 16_000_000;
+
 /// The scene to load: a file, or the built-in three teapots.
 #[derive(Args)]
 pub struct SceneArg {
@@ -22,12 +27,25 @@ impl SceneArg {
     /// Loads the scene with the loader's notes (skipped primitives, missing
     /// material files); the default scene has none.
     pub fn load_with_notes(&self) -> Result<(Scene, Vec<String>), String> {
-        match &self.scene {
-            None => Ok((raypick::default_scene(), Vec::new())),
-            Some(path) => raypick::load_scene(path, &LoadOptions::default())
-                .map(|loaded| (loaded.scene, loaded.notes))
-                .map_err(|e| error_chain(&e)),
+        let Some(path) = &self.scene else {
+            return Ok((raypick::default_scene(), Vec::new()));
+        };
+        // The loader reports no progress: a large file gets a spinner.
+        let bytes = std::fs::metadata(path).map_or(0, |m| m.len());
+        let spinner = (bytes >= LARGE_FILE).then(|| {
+            progress::spinner(&format!(
+                "loading {} ({} MB)",
+                path.display(),
+                bytes / 1_000_000
+            ))
+        });
+        let loaded = raypick::load_scene(path, &LoadOptions::default());
+        if let Some(spinner) = spinner {
+            spinner.finish_and_clear();
         }
+        loaded
+            .map(|loaded| (loaded.scene, loaded.notes))
+            .map_err(|e| error_chain(&e))
     }
 }
 

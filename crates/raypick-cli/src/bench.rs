@@ -3,11 +3,14 @@
 //! `bench.md` and `bench.svg`.
 
 use std::io::Write;
+use std::path::PathBuf;
 
 use clap::Args;
 use raypick_eval::bench::{run as measure, BenchConfig};
 
-use crate::report::{measured, write_table};
+use crate::out_dir::{self, OutDir};
+use crate::progress;
+use crate::report::{measured, on_rung, write_table};
 
 /// `raypick bench` arguments.
 #[derive(Args)]
@@ -18,16 +21,27 @@ pub struct BenchArgs {
     /// One JSON object per (rung, method) instead of the table.
     #[arg(long)]
     json: bool,
-    /// Where the table (bench.md) and the chart (bench.svg) go.
-    #[arg(long, default_value = "docs")]
-    out_dir: std::path::PathBuf,
+    /// Where the table (bench.md) and the chart (bench.svg) go; made if needed.
+    #[arg(long, default_value = out_dir::DEFAULT, value_name = "DIR")]
+    out_dir: PathBuf,
 }
 
 /// Runs `bench`.
 pub fn run(args: &BenchArgs, out: &mut impl Write) -> Result<(), String> {
+    let mut dir = OutDir::prepare(&args.out_dir)?;
+    let config = BenchConfig { quick: args.quick };
+    let ladder = config.ladder();
+    let bar = progress::bar(ladder.len() as u64, "bench");
     let report = measured(args.json, out, |on_row| {
-        measure(&BenchConfig { quick: args.quick }, on_row)
+        measure(&config, |row| {
+            on_rung(&bar, ladder, row.instances, row.method);
+            on_row(row);
+        })
     })?;
-    write_table(args.json, out, &report.table(), &args.out_dir, "bench.md")?;
-    report.write_chart(&args.out_dir.join("bench.svg"))
+    bar.finish_and_clear();
+    write_table(args.json, out, &report.table(), &mut dir, "bench.md")?;
+    let chart = dir.path("bench.svg");
+    report.write_chart(&chart)?;
+    dir.wrote(chart);
+    dir.report(args.json, out)
 }

@@ -1,7 +1,7 @@
 //! `raypick idbuffer`: the ID buffer of a view as a false-colour PNG (a
 //! colour per instance or per triangle), with what it shows; with
 //! `--bench`, the ID buffer's passes measured against ray picking on the
-//! bench ladder (docs/idbuffer_bench.md).
+//! bench ladder (`idbuffer_bench.md` in `--out-dir`).
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -15,9 +15,11 @@ use serde::Serialize;
 
 use crate::args::{parse_non_negative, SceneArg};
 use crate::json::to_line;
+use crate::out_dir::{self, OutDir};
 use crate::pick::CameraArgs;
 use crate::png_out::{Panel, PngOut};
-use crate::report::{measured, write_table};
+use crate::progress;
+use crate::report::{measured, on_rung, write_table};
 
 /// `raypick idbuffer` arguments.
 #[derive(Args)]
@@ -42,14 +44,14 @@ pub struct IdBufferArgs {
     #[arg(long)]
     json: bool,
     /// Instead of drawing: measure the 1×1 pass and the 800×600 frame against ray picking on
-    /// the bench ladder, print the table and write it to OUT_DIR/idbuffer_bench.md.
+    /// the bench ladder, print the table and write it to idbuffer_bench.md in --out-dir.
     #[arg(long)]
     bench: bool,
     /// With --bench: a reduced ladder, under a minute.
     #[arg(long, requires = "bench")]
     quick: bool,
-    /// With --bench: where the table goes.
-    #[arg(long, default_value = "docs", requires = "bench")]
+    /// With --bench: where the table goes; made if needed.
+    #[arg(long, default_value = out_dir::DEFAULT, value_name = "DIR", requires = "bench")]
     out_dir: PathBuf,
 }
 
@@ -161,16 +163,25 @@ pub fn run(args: &IdBufferArgs, out: &mut impl Write) -> Result<(), String> {
 
 /// `--bench`.
 fn bench(args: &IdBufferArgs, out: &mut impl Write) -> Result<(), String> {
+    let mut dir = OutDir::prepare(&args.out_dir)?;
+    let config = IdBenchConfig { quick: args.quick };
+    let ladder = config.ladder();
+    let bar = progress::bar(ladder.len() as u64, "idbuffer bench");
     let report = measured(args.json, out, |on_row| {
-        measure(&IdBenchConfig { quick: args.quick }, on_row)
+        measure(&config, |row| {
+            on_rung(&bar, ladder, row.instances, row.method);
+            on_row(row);
+        })
     })?;
+    bar.finish_and_clear();
     write_table(
         args.json,
         out,
         &report.table(),
-        &args.out_dir,
+        &mut dir,
         "idbuffer_bench.md",
-    )
+    )?;
+    dir.report(args.json, out)
 }
 
 #[cfg(test)]

@@ -10,8 +10,10 @@ mod crosscheck_cmd;
 mod drag;
 mod idbuffer_cmd;
 mod json;
+mod out_dir;
 mod pick;
 mod png_out;
+mod progress;
 mod render;
 mod report;
 mod scene_cmd;
@@ -43,14 +45,14 @@ enum Command {
     Drag(drag::DragArgs),
     /// Compare raypick with Intel Embree on random, camera, edge- and vertex-aimed rays (feature `embree`).
     Crosscheck(crosscheck_cmd::CrosscheckArgs),
-    /// Measure every method on the scene ladder; write docs/bench.md and docs/bench.svg.
+    /// Measure every method on the scene ladder; write bench.md and bench.svg to --out-dir.
     Bench(bench::BenchArgs),
-    /// Speed against accuracy of every picking method far from the origin (docs/accuracy.svg,
-    /// docs/precision.svg); with --tangents, tangent generators against exact answers
-    /// (docs/tangents.svg).
+    /// Speed against accuracy of every picking method far from the origin (accuracy.svg,
+    /// precision.svg in --out-dir); with --tangents, tangent generators against exact answers
+    /// (tangents.svg).
     Accuracy(AccuracyArgs),
     /// Draw the scene's ID buffer (instance and triangle per pixel) as a false-colour PNG; with
-    /// --bench, measure its passes against ray picking (docs/idbuffer_bench.md).
+    /// --bench, measure its passes against ray picking (idbuffer_bench.md in --out-dir).
     Idbuffer(idbuffer_cmd::IdBufferArgs),
     /// Ray-cast a picture of the scene (Lambert, fixed light) to a PNG; --figure4 draws the
     /// teapot bump-mapped through every tangent method.
@@ -69,8 +71,8 @@ pub struct AccuracyArgs {
     /// One JSON object per row instead of the table.
     #[arg(long)]
     json: bool,
-    /// Where the charts go.
-    #[arg(long, default_value = "docs")]
+    /// Where the charts go; made if needed.
+    #[arg(long, default_value = out_dir::DEFAULT, value_name = "DIR")]
     out_dir: std::path::PathBuf,
 }
 

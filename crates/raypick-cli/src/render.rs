@@ -12,9 +12,12 @@ use raypick::normal_map::{HeightMap, NormalMap, NormalMapConvention};
 use raypick::shapes::{teapot_mesh, DEFAULT_TEAPOT_SUBDIVISIONS};
 use raypick::{Camera, Hit, Mesh, Model, RayCastSettings, Scene, TangentMethod};
 
+use indicatif::ProgressBar;
+
 use crate::args::{check_image_size, SceneArg};
 use crate::pick::CameraArgs;
 use crate::png_out::{Panel, PngOut};
+use crate::progress;
 
 /// `raypick render` arguments.
 #[derive(Args)]
@@ -95,12 +98,14 @@ fn shade(hit: &Hit, ray_dir: Vec3, light: Vec3, bump: Option<&NormalMap>) -> [u8
 }
 
 /// RGB8 pixels, row-major from the top, of `scene` seen by `camera`: one ray
-/// per pixel centre, rows shared round-robin among the available threads.
+/// per pixel centre, rows shared round-robin among the available threads,
+/// each row done a step of `rows_done`.
 fn render(
     scene: &Scene,
     camera: &Camera,
     (width, height): (u32, u32),
     bump: Option<&NormalMap>,
+    rows_done: &ProgressBar,
 ) -> Vec<u8> {
     let light = (camera.world_from_view().matrix3.as_mat3() * LIGHT_VIEW).normalize();
     let settings = RayCastSettings::default();
@@ -124,6 +129,7 @@ fn render(
                             .map_or(BACKGROUND, |hit| shade(&hit, ray.direction, light, bump));
                         px.copy_from_slice(&rgb);
                     }
+                    rows_done.inc(1);
                 }
             });
         }
@@ -171,6 +177,7 @@ pub fn run(args: &RenderArgs, out: &mut impl Write) -> Result<(), String> {
     let png = PngOut::create("--out", &args.out)?;
     if args.figure4 {
         let bump = procedural_bump()?;
+        let bar = progress::bar(FIGURE4.len() as u64 * size.1 as u64, "render rows");
         let mut panels = Vec::with_capacity(FIGURE4.len());
         for (method, label) in FIGURE4 {
             let mut scene = Scene::new();
@@ -186,10 +193,11 @@ pub fn run(args: &RenderArgs, out: &mut impl Write) -> Result<(), String> {
                     .look_at(Vec3::new(1.25, 2.0, 3.3), Vec3::new(0.12, 0.68, 0.0))?,
             };
             panels.push(Panel {
-                pixels: render(&scene, &camera, size, Some(&bump)),
+                pixels: render(&scene, &camera, size, Some(&bump), &bar),
                 label: label.to_string(),
             });
         }
+        bar.finish_and_clear();
         png.write(size, FIGURE4_COLUMNS, &panels)?;
     } else {
         let scene = args.scene.load()?;
@@ -198,10 +206,12 @@ pub fn run(args: &RenderArgs, out: &mut impl Write) -> Result<(), String> {
             BumpArg::None => None,
             BumpArg::Procedural => Some(procedural_bump()?),
         };
+        let bar = progress::bar(size.1 as u64, "render rows");
         let panel = Panel {
-            pixels: render(&scene, &camera, size, bump.as_ref()),
+            pixels: render(&scene, &camera, size, bump.as_ref(), &bar),
             label: String::new(),
         };
+        bar.finish_and_clear();
         png.write(size, 1, &[panel])?;
     }
     writeln!(out, "wrote {}", args.out.display()).map_err(io)
@@ -232,7 +242,8 @@ mod tests {
         )
         .unwrap();
         let (w, h) = (60, 40);
-        let pixels = render(&scene, &camera, (w, h), None);
+        let bar = ProgressBar::hidden();
+        let pixels = render(&scene, &camera, (w, h), None, &bar);
         assert_eq!(pixels.len(), (3 * w * h) as usize);
         assert_eq!(pixel(&pixels, w, 0, 0), BACKGROUND);
         assert_eq!(pixel(&pixels, w, w - 1, h - 1), BACKGROUND);
@@ -246,7 +257,7 @@ mod tests {
         );
         // The bump changes the shading but keeps the silhouette.
         let bump = procedural_bump().unwrap();
-        let bumped = render(&scene, &camera, (w, h), Some(&bump));
+        let bumped = render(&scene, &camera, (w, h), Some(&bump), &bar);
         assert_ne!(bumped, pixels);
         for (a, b) in pixels.chunks(3).zip(bumped.chunks(3)) {
             assert_eq!(a == BACKGROUND, b == BACKGROUND);

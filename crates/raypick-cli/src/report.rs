@@ -2,11 +2,12 @@
 //! measured (`--json`), then the table, printed and written to a file.
 
 use std::io::Write;
-use std::path::Path;
 
+use indicatif::ProgressBar;
 use serde::Serialize;
 
 use crate::json::to_line;
+use crate::out_dir::OutDir;
 
 /// Runs `measure`, which reports each row as it is measured; with `json`,
 /// each row goes to `out` as a JSON line. The first error writing stops the
@@ -27,18 +28,25 @@ pub fn measured<R: Serialize, T>(
 }
 
 /// Prints `table` on `out` (unless `json`: the rows were the output) and
-/// writes it to `dir/name`, making `dir` if needed.
+/// writes it to `name` in `dir`.
 pub fn write_table(
     json: bool,
     out: &mut impl Write,
     table: &str,
-    dir: &Path,
+    dir: &mut OutDir,
     name: &str,
 ) -> Result<(), String> {
     if !json {
         write!(out, "{table}").map_err(crate::io_error)?;
     }
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let path = dir.join(name);
-    std::fs::write(&path, table).map_err(|e| format!("{}: {e}", path.display()))
+    dir.write(name, table)
+}
+
+/// Moves `bar` (one step a rung of `ladder`) to the rung of a row of
+/// `instances` instances, naming the rung and `method`.
+pub fn on_rung(bar: &ProgressBar, ladder: &[(usize, usize)], instances: usize, method: &str) {
+    if let Some(k) = ladder.iter().position(|&(i, _)| i == instances) {
+        bar.set_position(k as u64);
+    }
+    bar.set_message(format!("{instances} instances, {method}"));
 }

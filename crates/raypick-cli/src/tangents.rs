@@ -4,26 +4,31 @@
 
 use std::io::Write;
 
-use raypick_eval::tangent_experiment::{chart, run as measure, summary, table};
+use raypick_eval::tangent_experiment::{chart, planned_rows, run as measure, summary, table};
 
-use crate::json::to_line;
+use crate::out_dir::OutDir;
+use crate::progress;
+use crate::report::measured;
 use crate::AccuracyArgs;
 
 /// Runs `accuracy --tangents`.
 pub fn run(args: &AccuracyArgs, out: &mut impl Write) -> Result<(), String> {
-    let io = crate::io_error;
-    let mut written = Ok(());
-    let rows = measure(args.quick, |row| {
-        if args.json && written.is_ok() {
-            written = to_line(row).and_then(|line| writeln!(out, "{line}").map_err(io));
-        }
-    });
-    written?;
+    let mut dir = OutDir::prepare(&args.out_dir)?;
+    let bar = progress::bar(planned_rows(args.quick) as u64, "tangents");
+    let rows = measured(args.json, out, |on_row| {
+        measure(args.quick, |row| {
+            bar.inc(1);
+            on_row(row);
+        })
+    })?;
+    bar.finish_and_clear();
     if !args.json {
+        let io = crate::io_error;
         write!(out, "{}", table(&rows)).map_err(io)?;
         write!(out, "{}", summary(&rows)).map_err(io)?;
     }
-    std::fs::create_dir_all(&args.out_dir)
-        .map_err(|e| format!("{}: {e}", args.out_dir.display()))?;
-    chart(&rows, &args.out_dir.join("tangents.svg"))
+    let path = dir.path("tangents.svg");
+    chart(&rows, &path)?;
+    dir.wrote(path);
+    dir.report(args.json, out)
 }

@@ -244,6 +244,18 @@ pub struct BenchConfig {
     pub quick: bool,
 }
 
+impl BenchConfig {
+    /// The rungs [`run`] measures, in order: (instances, triangles per
+    /// model).
+    pub fn ladder(&self) -> &'static [(usize, usize)] {
+        if self.quick {
+            &QUICK
+        } else {
+            &FULL
+        }
+    }
+}
+
 /// Rays per second of one rung's batch.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct Throughput {
@@ -271,7 +283,7 @@ pub struct BenchReport {
 /// Measures every method on the ladder, calling `on_row` as each row is
 /// measured (for JSON lines and progress).
 pub fn run(config: &BenchConfig, mut on_row: impl FnMut(&Row)) -> BenchReport {
-    let ladder: &[(usize, usize)] = if config.quick { &QUICK } else { &FULL };
+    let ladder = config.ladder();
     let (picks, warmup) = if config.quick {
         (500, 100)
     } else {

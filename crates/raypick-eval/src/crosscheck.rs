@@ -486,6 +486,20 @@ pub fn crosscheck_with(
     rays: usize,
     seed: u64,
 ) -> CrosscheckReport {
+    crosscheck_with_progress(scene, embree, rays, seed, |_, _| {})
+}
+
+/// [`crosscheck_with`], calling `progress(done, total)` after each ray
+/// (`total` is `rays` times the number of ray classes).
+pub fn crosscheck_with_progress(
+    scene: &Scene,
+    embree: &EmbreeScene,
+    rays: usize,
+    seed: u64,
+    mut progress: impl FnMut(usize, usize),
+) -> CrosscheckReport {
+    let total = rays * RayClass::ALL.len();
+    let mut done = 0;
     let targets = Targets::new(scene);
     let mut rng = Rng::new(seed);
     let kernels = [Kernel::Watertight, Kernel::MollerTrumbore];
@@ -510,6 +524,8 @@ pub fn crosscheck_with(
                     e.as_ref(),
                 );
             }
+            done += 1;
+            progress(done, total);
         }
     }
     for (row, samples) in rows.iter_mut().zip(&samples) {

@@ -28,6 +28,18 @@ pub struct IdBenchConfig {
     pub quick: bool,
 }
 
+impl IdBenchConfig {
+    /// The rungs [`run`] measures, in order: (instances, triangles per
+    /// model).
+    pub fn ladder(&self) -> &'static [(usize, usize)] {
+        if self.quick {
+            &QUICK
+        } else {
+            &FULL
+        }
+    }
+}
+
 /// One measured (rung, method).
 #[derive(Clone, Debug, Serialize)]
 pub struct IdBenchRow {
@@ -97,7 +109,7 @@ fn time_ns(f: impl FnOnce()) -> f64 {
 
 /// Measures every rung, calling `on_row` as each row is measured.
 pub fn run(config: &IdBenchConfig, mut on_row: impl FnMut(&IdBenchRow)) -> IdBenchReport {
-    let ladder: &[(usize, usize)] = if config.quick { &QUICK } else { &FULL };
+    let ladder = config.ladder();
     let (picks, warmup, frames) = if config.quick {
         (300, 50, 2)
     } else {

@@ -253,6 +253,14 @@ impl Row {
     }
 }
 
+/// How many rows [`run`] measures (for progress).
+pub fn planned_rows(quick: bool) -> usize {
+    Case::ALL
+        .iter()
+        .map(|case| case.ladder(quick).len() * TangentMethod::ALL.len())
+        .sum()
+}
+
 /// Measures every method on every surface's ladder (a shorter one with
 /// `quick`), calling `on_row` as each row is measured.
 pub fn run(quick: bool, mut on_row: impl FnMut(&Row)) -> Vec<Row> {
