@@ -4,7 +4,7 @@
 
 use std::io::Write;
 
-use raypick_eval::accuracy::{run_with_progress, write_charts, AccuracyConfig};
+use raypick_eval::accuracy::{run_with_progress, write_charts, AccuracyConfig, Method};
 
 use crate::json::to_line;
 use crate::out_dir::OutDir;
@@ -27,12 +27,12 @@ pub fn run(args: &AccuracyArgs, out: &mut impl Write) -> Result<(), String> {
     } else {
         defaults
     };
-    let bar = progress::bar(0, "accuracy");
-    let table = run_with_progress(&config, |done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
-    })
-    .map_err(|e| e.to_string())?;
+    let bar = progress::bar(
+        (config.distances.len() * Method::all().len()) as u64,
+        "accuracy",
+    );
+    let table = run_with_progress(&config, |done, _| bar.set_position(done as u64))
+        .map_err(|e| e.to_string())?;
     bar.finish_and_clear();
     let io = super::io_error;
     if args.json {

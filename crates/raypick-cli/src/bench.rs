@@ -9,8 +9,7 @@ use clap::Args;
 use raypick_eval::bench::{run as measure, BenchConfig};
 
 use crate::out_dir::{self, OutDir};
-use crate::progress;
-use crate::report::{measured, on_rung, write_table};
+use crate::report::{measured, write_table, RungProgress};
 
 /// `raypick bench` arguments.
 #[derive(Args)]
@@ -30,15 +29,14 @@ pub struct BenchArgs {
 pub fn run(args: &BenchArgs, out: &mut impl Write) -> Result<(), String> {
     let mut dir = OutDir::prepare(&args.out_dir)?;
     let config = BenchConfig { quick: args.quick };
-    let ladder = config.ladder();
-    let bar = progress::bar(ladder.len() as u64, "bench");
+    let mut progress = RungProgress::new(config.ladder().len(), "bench");
     let report = measured(args.json, out, |on_row| {
         measure(&config, |row| {
-            on_rung(&bar, ladder, row.instances, row.method);
+            progress.row(row.instances, row.triangles, row.method);
             on_row(row);
         })
     })?;
-    bar.finish_and_clear();
+    progress.finish();
     write_table(args.json, out, &report.table(), &mut dir, "bench.md")?;
     let chart = dir.path("bench.svg");
     report.write_chart(&chart)?;

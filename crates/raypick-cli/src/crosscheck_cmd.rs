@@ -55,15 +55,15 @@ struct CrosscheckLine {
 /// Runs `crosscheck`.
 #[cfg(feature = "embree")]
 pub fn run(args: &CrosscheckArgs, out: &mut impl Write) -> Result<(), String> {
-    use raypick_eval::crosscheck::crosscheck_with_progress;
+    use raypick_eval::crosscheck::{crosscheck_with_progress, RayClass};
     use raypick_eval::embree::{EmbreeQuality, EmbreeScene};
     let scene = args.scene.load()?;
     let embree = EmbreeScene::try_new(&scene, EmbreeQuality::Medium)
         .map_err(|e| format!("Embree cannot build the scene: {e}"))?;
-    let bar = crate::progress::bar(0, "crosscheck rays");
-    let report = crosscheck_with_progress(&scene, &embree, args.rays, args.seed, |done, total| {
-        bar.set_length(total as u64);
-        bar.set_position(done as u64);
+    let rays = (args.rays * RayClass::ALL.len()) as u64;
+    let bar = crate::progress::bar(rays, "crosscheck rays");
+    let report = crosscheck_with_progress(&scene, &embree, args.rays, args.seed, |done, _| {
+        bar.set_position(done as u64)
     });
     bar.finish_and_clear();
     let io = super::io_error;

@@ -18,8 +18,7 @@ use crate::json::to_line;
 use crate::out_dir::{self, OutDir};
 use crate::pick::CameraArgs;
 use crate::png_out::{Panel, PngOut};
-use crate::progress;
-use crate::report::{measured, on_rung, write_table};
+use crate::report::{measured, write_table, RungProgress};
 
 /// `raypick idbuffer` arguments.
 #[derive(Args)]
@@ -165,15 +164,14 @@ pub fn run(args: &IdBufferArgs, out: &mut impl Write) -> Result<(), String> {
 fn bench(args: &IdBufferArgs, out: &mut impl Write) -> Result<(), String> {
     let mut dir = OutDir::prepare(&args.out_dir)?;
     let config = IdBenchConfig { quick: args.quick };
-    let ladder = config.ladder();
-    let bar = progress::bar(ladder.len() as u64, "idbuffer bench");
+    let mut progress = RungProgress::new(config.ladder().len(), "idbuffer bench");
     let report = measured(args.json, out, |on_row| {
         measure(&config, |row| {
-            on_rung(&bar, ladder, row.instances, row.method);
+            progress.row(row.instances, row.triangles, row.method);
             on_row(row);
         })
     })?;
-    bar.finish_and_clear();
+    progress.finish();
     write_table(
         args.json,
         out,

@@ -16,15 +16,27 @@ fn target() -> ProgressDrawTarget {
     }
 }
 
-/// A bar of `len` steps, labelled `what`.
+/// A bar of `len` steps, labelled `what`; its message says what the
+/// current step is.
 pub fn bar(len: u64, what: &str) -> ProgressBar {
-    let style =
-        ProgressStyle::with_template("{msg} [{bar:32}] {pos}/{len} {elapsed_precise}, {eta} left")
-            .map(|s| s.progress_chars("=> "))
-            .unwrap_or_else(|_| ProgressStyle::default_bar());
-    ProgressBar::with_draw_target(Some(len), target())
+    let style = ProgressStyle::with_template(
+        "{prefix} [{bar:32}] {pos}/{len} {elapsed_precise}, {eta} left  {msg}",
+    )
+    .map(|s| s.progress_chars("=> "))
+    .unwrap_or_else(|_| ProgressStyle::default_bar());
+    let bar = ProgressBar::with_draw_target(Some(len), target())
         .with_style(style)
-        .with_message(what.to_string())
+        .with_prefix(what.to_string());
+    tick(&bar);
+    bar
+}
+
+/// Redraws a drawn bar by itself, so that its clock moves between steps
+/// that take seconds.
+fn tick(bar: &ProgressBar) {
+    if !bar.is_hidden() {
+        bar.enable_steady_tick(Duration::from_millis(250));
+    }
 }
 
 /// A spinner for work whose length is not known, labelled `what`, turning
@@ -35,8 +47,6 @@ pub fn spinner(what: &str) -> ProgressBar {
     let spinner = ProgressBar::with_draw_target(None, target())
         .with_style(style)
         .with_message(what.to_string());
-    if !spinner.is_hidden() {
-        spinner.enable_steady_tick(Duration::from_millis(120));
-    }
+    tick(&spinner);
     spinner
 }

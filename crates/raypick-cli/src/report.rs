@@ -8,6 +8,7 @@ use serde::Serialize;
 
 use crate::json::to_line;
 use crate::out_dir::OutDir;
+use crate::progress;
 
 /// Runs `measure`, which reports each row as it is measured; with `json`,
 /// each row goes to `out` as a JSON line. The first error writing stops the
@@ -42,11 +43,38 @@ pub fn write_table(
     dir.write(name, table)
 }
 
-/// Moves `bar` (one step a rung of `ladder`) to the rung of a row of
-/// `instances` instances, naming the rung and `method`.
-pub fn on_rung(bar: &ProgressBar, ladder: &[(usize, usize)], instances: usize, method: &str) {
-    if let Some(k) = ladder.iter().position(|&(i, _)| i == instances) {
-        bar.set_position(k as u64);
+/// Progress over the rungs of a bench ladder, one step a rung, moved by the
+/// rows as they are measured (the rows of a rung come together).
+pub struct RungProgress {
+    bar: ProgressBar,
+    rung: Option<(usize, usize)>,
+    done: u64,
+}
+
+impl RungProgress {
+    /// A bar over `rungs` rungs, labelled `what`.
+    pub fn new(rungs: usize, what: &str) -> Self {
+        Self {
+            bar: progress::bar(rungs as u64, what),
+            rung: None,
+            done: 0,
+        }
     }
-    bar.set_message(format!("{instances} instances, {method}"));
+
+    /// A row of the rung of `instances` and `triangles` was measured, by
+    /// `method`.
+    pub fn row(&mut self, instances: usize, triangles: usize, method: &str) {
+        if self.rung.is_some_and(|r| r != (instances, triangles)) {
+            self.done += 1;
+            self.bar.set_position(self.done);
+        }
+        self.rung = Some((instances, triangles));
+        self.bar
+            .set_message(format!("{instances} × {triangles} triangles, {method}"));
+    }
+
+    /// Clears the bar.
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
 }
