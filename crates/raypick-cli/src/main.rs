@@ -1,6 +1,7 @@
 //! `raypick`: the command line over the raypick library and its evaluation
 //! crate. Each subcommand is a small module; this one parses, dispatches and
-//! turns every error into one line and exit code 1 (2 for bad arguments).
+//! turns every error into one line naming the flag or file at fault, exit
+//! code 1 (2 for bad arguments; `raypick` alone prints the usage, exit 2).
 
 mod accuracy_cmd;
 mod args;

@@ -16,7 +16,7 @@ use crate::json::{describe, to_line, HitLine};
 /// Camera flags shared by the commands that look through a camera.
 #[derive(Args)]
 pub struct CameraArgs {
-    /// Image size in pixels.
+    /// Image size in pixels: at most 16384 a side and 2^25 (33,554,432) pixels.
     #[arg(long, allow_hyphen_values = true, value_parser = parse_size, default_value = "800,600", value_name = "W,H")]
     pub size: (u32, u32),
     /// Eye position (with --target); without both, the camera frames the scene's bounds from +z.
