@@ -136,7 +136,7 @@ fn progress_is_drawn_on_a_terminal_and_not_in_a_pipe() {
         env!("CARGO_BIN_EXE_raypick"),
         png.display()
     );
-    // Piped: only the line asked for.
+    // Rendering, piped: only the line asked for.
     let piped = Command::new("sh").args(["-c", &render]).output().unwrap();
     assert!(piped.status.success(), "{}", stderr(&piped));
     assert_eq!(stderr(&piped), "");
@@ -150,5 +150,25 @@ fn progress_is_drawn_on_a_terminal_and_not_in_a_pipe() {
     let screen = stdout(&tty);
     assert!(screen.contains("render rows ["), "{screen}");
     assert!(screen.contains("/1200"), "{screen}");
+    // A scene file of 16 MB or more loads under a spinner, on a terminal only.
+    let big = dir.join("big.obj");
+    let mut obj = String::with_capacity(17_000_000);
+    for i in 0..560_000 {
+        obj.push_str(&format!("v 0.123456 0.654321 {}.11111\n", i % 1000));
+    }
+    obj.push_str("f 1 2 3\n");
+    std::fs::write(&big, obj).unwrap();
+    let scene = format!("{} scene {}", env!("CARGO_BIN_EXE_raypick"), big.display());
+    let tty = Command::new("script")
+        .args(["-qec", &scene, "/dev/null"])
+        .output()
+        .unwrap();
+    assert!(tty.status.success(), "{}", stderr(&tty));
+    let loading = format!("loading {} (16 MB)", big.display());
+    assert!(stdout(&tty).contains(&loading), "{}", stdout(&tty));
+    let piped = Command::new("sh").args(["-c", &scene]).output().unwrap();
+    assert!(piped.status.success(), "{}", stderr(&piped));
+    assert_eq!(stderr(&piped), "");
+    assert!(stdout(&piped).starts_with("1 models, 1 instances"));
     std::fs::remove_dir_all(&dir).ok();
 }
