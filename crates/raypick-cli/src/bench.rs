@@ -3,11 +3,13 @@
 //! `bench.md` and `bench.svg`.
 
 use std::io::Write;
+use std::path::PathBuf;
 
 use clap::Args;
 use raypick_eval::bench::{run as measure, BenchConfig};
 
-use crate::report::{measured, write_table};
+use crate::out_dir::{self, OutDir};
+use crate::report::{measured, write_table, RungProgress};
 
 /// `raypick bench` arguments.
 #[derive(Args)]
@@ -18,16 +20,26 @@ pub struct BenchArgs {
     /// One JSON object per (rung, method) instead of the table.
     #[arg(long)]
     json: bool,
-    /// Where the table (bench.md) and the chart (bench.svg) go.
-    #[arg(long, default_value = "docs")]
-    out_dir: std::path::PathBuf,
+    /// Where the table (bench.md) and the chart (bench.svg) go; made if needed.
+    #[arg(long, default_value = out_dir::DEFAULT, value_name = "DIR")]
+    out_dir: PathBuf,
 }
 
 /// Runs `bench`.
 pub fn run(args: &BenchArgs, out: &mut impl Write) -> Result<(), String> {
+    let mut dir = OutDir::prepare(&args.out_dir)?;
+    let config = BenchConfig { quick: args.quick };
+    let mut progress = RungProgress::new(config.ladder().len(), "bench");
     let report = measured(args.json, out, |on_row| {
-        measure(&BenchConfig { quick: args.quick }, on_row)
+        measure(&config, |row| {
+            progress.row(row.instances, row.triangles, row.method);
+            on_row(row);
+        })
     })?;
-    write_table(args.json, out, &report.table(), &args.out_dir, "bench.md")?;
-    report.write_chart(&args.out_dir.join("bench.svg"))
+    progress.finish();
+    write_table(args.json, out, &report.table(), &mut dir, "bench.md")?;
+    let chart = dir.path("bench.svg");
+    report.write_chart(&chart)?;
+    dir.wrote(chart);
+    dir.report(args.json, out)
 }

@@ -1,7 +1,7 @@
 //! `raypick idbuffer`: the ID buffer of a view as a false-colour PNG (a
 //! colour per instance or per triangle), with what it shows; with
 //! `--bench`, the ID buffer's passes measured against ray picking on the
-//! bench ladder (docs/idbuffer_bench.md).
+//! bench ladder (`idbuffer_bench.md` in `--out-dir`).
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -13,10 +13,12 @@ use raypick::Backfaces;
 use raypick_eval::idbuffer_bench::{run as measure, IdBenchConfig};
 use serde::Serialize;
 
-use crate::args::SceneArg;
+use crate::args::{parse_non_negative, SceneArg};
+use crate::json::to_line;
+use crate::out_dir::{self, OutDir};
 use crate::pick::CameraArgs;
-use crate::render::{write_png, Panel};
-use crate::report::{measured, write_table};
+use crate::png_out::{Panel, PngOut};
+use crate::report::{measured, write_table, RungProgress};
 
 /// `raypick idbuffer` arguments.
 #[derive(Args)]
@@ -32,7 +34,7 @@ pub struct IdBufferArgs {
     #[arg(long, value_enum, default_value = "triangle")]
     color_by: ColorBy,
     /// Near plane: view depth in world units (0: everything in front of the eye).
-    #[arg(long, default_value_t = 0.0, value_name = "DEPTH")]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_non_negative, default_value = "0", value_name = "DEPTH")]
     near: f32,
     /// Draw only front faces (of the world-space winding).
     #[arg(long)]
@@ -41,14 +43,14 @@ pub struct IdBufferArgs {
     #[arg(long)]
     json: bool,
     /// Instead of drawing: measure the 1×1 pass and the 800×600 frame against ray picking on
-    /// the bench ladder, print the table and write it to OUT_DIR/idbuffer_bench.md.
+    /// the bench ladder, print the table and write it to idbuffer_bench.md in --out-dir.
     #[arg(long)]
     bench: bool,
     /// With --bench: a reduced ladder, under a minute.
     #[arg(long, requires = "bench")]
     quick: bool,
-    /// With --bench: where the table goes.
-    #[arg(long, default_value = "docs", requires = "bench")]
+    /// With --bench: where the table goes; made if needed.
+    #[arg(long, default_value = out_dir::DEFAULT, value_name = "DIR", requires = "bench")]
     out_dir: PathBuf,
 }
 
@@ -114,6 +116,7 @@ pub fn run(args: &IdBufferArgs, out: &mut impl Write) -> Result<(), String> {
     if args.bench {
         return bench(args, out);
     }
+    let png = PngOut::create("--out", &args.out)?;
     let scene = args.scene.load()?;
     let camera = args.camera.camera(&scene)?;
     let (w, h) = args.camera.size;
@@ -132,7 +135,7 @@ pub fn run(args: &IdBufferArgs, out: &mut impl Write) -> Result<(), String> {
         pixels: false_colors(&buffer, args.color_by),
         label: String::new(),
     };
-    write_png(&args.out, (w, h), 1, &[panel])?;
+    png.write((w, h), 1, &[panel])?;
     let summary = Summary {
         width: w,
         height: h,
@@ -143,8 +146,7 @@ pub fn run(args: &IdBufferArgs, out: &mut impl Write) -> Result<(), String> {
         out: &args.out.to_string_lossy(),
     };
     if args.json {
-        let line = serde_json::to_string(&summary).map_err(|e| e.to_string())?;
-        writeln!(out, "{line}").map_err(io)
+        writeln!(out, "{}", to_line(&summary)?).map_err(io)
     } else {
         writeln!(
             out,
@@ -160,16 +162,24 @@ pub fn run(args: &IdBufferArgs, out: &mut impl Write) -> Result<(), String> {
 
 /// `--bench`.
 fn bench(args: &IdBufferArgs, out: &mut impl Write) -> Result<(), String> {
+    let mut dir = OutDir::prepare(&args.out_dir)?;
+    let config = IdBenchConfig { quick: args.quick };
+    let mut progress = RungProgress::new(config.ladder().len(), "idbuffer bench");
     let report = measured(args.json, out, |on_row| {
-        measure(&IdBenchConfig { quick: args.quick }, on_row)
+        measure(&config, |row| {
+            progress.row(row.instances, row.triangles, row.method);
+            on_row(row);
+        })
     })?;
+    progress.finish();
     write_table(
         args.json,
         out,
         &report.table(),
-        &args.out_dir,
+        &mut dir,
         "idbuffer_bench.md",
-    )
+    )?;
+    dir.report(args.json, out)
 }
 
 #[cfg(test)]

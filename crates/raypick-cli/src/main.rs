@@ -1,17 +1,20 @@
 //! `raypick`: the command line over the raypick library and its evaluation
 //! crate. Each subcommand is a small module; this one parses, dispatches and
-//! turns every error into one line and exit code 1 (2 for bad arguments).
+//! turns every error into one line naming the flag or file at fault, exit
+//! code 1 (2 for bad arguments; `raypick` alone prints the usage, exit 2).
 
 mod accuracy_cmd;
 mod args;
 mod bench;
 mod cast;
-
 mod crosscheck_cmd;
 mod drag;
 mod idbuffer_cmd;
 mod json;
+mod out_dir;
 mod pick;
+mod png_out;
+mod progress;
 mod render;
 mod report;
 mod scene_cmd;
@@ -24,7 +27,7 @@ use clap::{Parser, Subcommand};
 
 /// Ray-cast picking and scene queries.
 #[derive(Parser)]
-#[command(name = "raypick", version, about)]
+#[command(name = "raypick", version, about, arg_required_else_help = true)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -43,14 +46,14 @@ enum Command {
     Drag(drag::DragArgs),
     /// Compare raypick with Intel Embree on random, camera, edge- and vertex-aimed rays (feature `embree`).
     Crosscheck(crosscheck_cmd::CrosscheckArgs),
-    /// Measure every method on the scene ladder; write docs/bench.md and docs/bench.svg.
+    /// Measure every method on the scene ladder; write bench.md and bench.svg to --out-dir.
     Bench(bench::BenchArgs),
-    /// Speed against accuracy of every picking method far from the origin (docs/accuracy.svg,
-    /// docs/precision.svg); with --tangents, tangent generators against exact answers
-    /// (docs/tangents.svg).
+    /// Speed against accuracy of every picking method far from the origin (accuracy.svg,
+    /// precision.svg in --out-dir); with --tangents, tangent generators against exact answers
+    /// (tangents.svg).
     Accuracy(AccuracyArgs),
     /// Draw the scene's ID buffer (instance and triangle per pixel) as a false-colour PNG; with
-    /// --bench, measure its passes against ray picking (docs/idbuffer_bench.md).
+    /// --bench, measure its passes against ray picking (idbuffer_bench.md in --out-dir).
     Idbuffer(idbuffer_cmd::IdBufferArgs),
     /// Ray-cast a picture of the scene (Lambert, fixed light) to a PNG; --figure4 draws the
     /// teapot bump-mapped through every tangent method.
@@ -69,8 +72,8 @@ pub struct AccuracyArgs {
     /// One JSON object per row instead of the table.
     #[arg(long)]
     json: bool,
-    /// Where the charts go.
-    #[arg(long, default_value = "docs")]
+    /// Where the charts go; made if needed.
+    #[arg(long, default_value = out_dir::DEFAULT, value_name = "DIR")]
     out_dir: std::path::PathBuf,
 }
 
@@ -86,14 +89,35 @@ fn io_error(e: std::io::Error) -> String {
     }
 }
 
+/// A clap error on one line: its message and the details clap puts on the
+/// lines below (the missing arguments, a tip), without the usage.
+fn one_line(message: &str) -> String {
+    let mut line = String::new();
+    for part in message
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+        .filter(|l| !l.is_empty())
+    {
+        if !line.is_empty() {
+            line += if line.ends_with(':') { " " } else { "; " };
+        }
+        line += part.trim_start_matches("error: ");
+    }
+    line
+}
+
 /// Runs the command line; never panics on bad input.
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
+        Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            // `raypick` alone: the usage, on standard error, as a mistake.
+            eprint!("{}", e.render());
+            return ExitCode::from(2);
+        }
         Err(e) if e.use_stderr() => {
-            let message = e.to_string();
-            let first = message.lines().next().unwrap_or("invalid arguments");
-            eprintln!("raypick: {}", first.trim_start_matches("error: "));
+            eprintln!("raypick: {}", one_line(&e.render().to_string()));
             return ExitCode::from(2);
         }
         Err(e) => {

@@ -5,50 +5,93 @@ use std::io::Write;
 use clap::{Args, ValueEnum};
 use glam::Vec3;
 use raypick::idbuffer::IdBufferSettings;
-use raypick::{Camera, Projection, RayCastSettings, Scene};
+use raypick::{Camera, CameraError, Projection, RayCastSettings, Scene};
 
-use crate::args::{parse_pair, parse_size, parse_vec3, KernelArg, SceneArg};
-use crate::json::{describe, HitLine};
+use crate::args::{
+    format_vec3, parse_direction, parse_fov, parse_pair, parse_size, parse_vec3, KernelArg,
+    SceneArg,
+};
+use crate::json::{describe, to_line, HitLine};
 
 /// Camera flags shared by the commands that look through a camera.
 #[derive(Args)]
 pub struct CameraArgs {
-    /// Image size in pixels.
-    #[arg(long, value_parser = parse_size, default_value = "800,600", value_name = "W,H")]
+    /// Image size in pixels: at most 16384 a side and 2^25 (33,554,432) pixels.
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_size, default_value = "800,600", value_name = "W,H")]
     pub size: (u32, u32),
     /// Eye position (with --target); without both, the camera frames the scene's bounds from +z.
-    #[arg(long, value_parser = parse_vec3, value_name = "x,y,z", requires = "target")]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_vec3, value_name = "x,y,z", requires = "target")]
     pub eye: Option<Vec3>,
     /// Point looked at.
-    #[arg(long, value_parser = parse_vec3, value_name = "x,y,z", requires = "eye")]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_vec3, value_name = "x,y,z", requires = "eye")]
     pub target: Option<Vec3>,
     /// Up direction.
-    #[arg(long, value_parser = parse_vec3, value_name = "x,y,z", default_value = "0,1,0")]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_direction, value_name = "x,y,z", default_value = "0,1,0")]
     pub up: Vec3,
     /// Vertical field of view in degrees.
-    #[arg(long, default_value_t = 45.0, value_name = "DEG")]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_fov, default_value = "45", value_name = "DEG")]
     pub fov: f32,
 }
 
 impl CameraArgs {
+    /// `pixel` as given to `flag`, if it lies on the `--size` image
+    /// (`0..=W`, `0..=H`: edges included, pixel centres at +0.5).
+    pub fn pixel_on_image(&self, flag: &str, (x, y): (f32, f32)) -> Result<(f32, f32), String> {
+        let (w, h) = self.size;
+        if (0.0..=w as f32).contains(&x) && (0.0..=h as f32).contains(&y) {
+            Ok((x, y))
+        } else {
+            Err(format!(
+                "{flag} {x},{y} is outside the {w}×{h} image (x from 0 to {w}, y from 0 to {h})"
+            ))
+        }
+    }
+
     /// The camera these flags describe, framing `scene` when no eye is given.
     pub fn camera(&self, scene: &Scene) -> Result<Camera, String> {
         let fov_y = self.fov.to_radians();
-        let projection = Projection::Perspective { fov_y };
         let (eye, target) = match (self.eye, self.target) {
             (Some(eye), Some(target)) => (eye, target),
             _ => {
                 let b = scene.world_bounds();
                 if !b.is_valid() {
-                    return Err("the scene is empty".into());
+                    return Err("the scene is empty: nothing to frame".into());
                 }
                 let radius = ((b.max - b.min).length() * 0.5).max(f32::MIN_POSITIVE);
                 // The bounding sphere fits the vertical field of view, 5 % margin.
                 let distance = radius / (fov_y * 0.5).sin() * 1.05;
-                (b.center() + Vec3::Z * distance, b.center())
+                let eye = b.center() + Vec3::Z * distance;
+                if !eye.is_finite() {
+                    return Err(format!(
+                        "the scene's bounds {:?} .. {:?} are too large to frame from +z: give --eye and --target",
+                        b.min.to_array(),
+                        b.max.to_array()
+                    ));
+                }
+                (eye, b.center())
             }
         };
-        Camera::look_at(eye, target, self.up, projection).map_err(|e| e.to_string())
+        self.look_at(eye, target)
+    }
+
+    /// The camera at `eye` looking at `target` with these flags' `--up` and
+    /// `--fov`; an error names the flags at fault.
+    pub fn look_at(&self, eye: Vec3, target: Vec3) -> Result<Camera, String> {
+        let projection = Projection::Perspective {
+            fov_y: self.fov.to_radians(),
+        };
+        Camera::look_at(eye, target, self.up, projection).map_err(|e| match e {
+            CameraError::Degenerate if eye == target => format!(
+                "--eye and --target are the same point {}: the camera looks nowhere",
+                format_vec3(eye)
+            ),
+            CameraError::Degenerate => format!(
+                "--up {} is parallel to the view direction {}: give an up that is not",
+                format_vec3(self.up),
+                format_vec3(target - eye)
+            ),
+            e => format!("--fov {}: {e}", self.fov),
+        })
     }
 }
 
@@ -68,7 +111,7 @@ pub struct PickArgs {
     #[command(flatten)]
     scene: SceneArg,
     /// Pixel coordinates (pixel centres at +0.5, y down).
-    #[arg(long, value_parser = parse_pair, value_name = "X,Y")]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_pair, value_name = "X,Y")]
     pixel: (f32, f32),
     #[command(flatten)]
     camera: CameraArgs,
@@ -89,10 +132,10 @@ pub struct PickArgs {
 
 /// Runs `pick`.
 pub fn run(args: &PickArgs, out: &mut impl Write) -> Result<(), String> {
+    let (x, y) = args.camera.pixel_on_image("--pixel", args.pixel)?;
     let scene = args.scene.load()?;
     let camera = args.camera.camera(&scene)?;
     let (w, h) = args.camera.size;
-    let (x, y) = args.pixel;
     let ray = camera.ray_through_pixel(x, y, w, h);
     let (hit, line) = match args.method {
         MethodArg::Ray => {
@@ -118,8 +161,7 @@ pub fn run(args: &PickArgs, out: &mut impl Write) -> Result<(), String> {
     };
     let io = super::io_error;
     if args.json {
-        let line = serde_json::to_string(&line).map_err(|e| e.to_string())?;
-        writeln!(out, "{line}").map_err(io)
+        writeln!(out, "{}", to_line(&line)?).map_err(io)
     } else {
         match (&hit, line.instance_and_triangle()) {
             (Some(h), _) => writeln!(out, "{}", describe(h, &scene)).map_err(io),
