@@ -29,7 +29,8 @@
 //! modules: [`query`] (rays, settings, the queries) over [`scene`]
 //! (instances and the top level) and the model BVHs, whose leaves run the
 //! [`kernel`]s; [`hit`] builds the record, [`tangent`] the tangents it
-//! interpolates; [`load`] reads OBJ and glTF; [`shapes`] has the teapot.
+//! interpolates; [`load`] reads OBJ and glTF; [`shapes`] has the teapot;
+//! [`field`] casts rays through grids, heightmaps and volumes.
 //!
 //! Features: `obj` and `gltf` (loaders, on by default), `parallel` (rayon
 //! for [`Scene::cast_rays`]), `serde` (Serialize and Deserialize for hits,
@@ -47,9 +48,10 @@ mod bounds;
 mod bvh;
 mod camera;
 mod default_scene;
+pub mod field;
 pub mod hit;
-mod isa;
 pub mod idbuffer;
+mod isa;
 pub mod kernel;
 pub mod load;
 mod mesh;

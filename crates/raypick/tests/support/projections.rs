@@ -91,7 +91,12 @@ pub mod dx {
             Vec4::new(2.0 / (r - l), 0.0, 0.0, 0.0),
             Vec4::new(0.0, 2.0 / (t - b), 0.0, 0.0),
             Vec4::new(0.0, 0.0, 1.0 / (near - far), 0.0),
-            Vec4::new(-(r + l) / (r - l), -(t + b) / (t - b), near / (near - far), 1.0),
+            Vec4::new(
+                -(r + l) / (r - l),
+                -(t + b) / (t - b),
+                near / (near - far),
+                1.0,
+            ),
         )
     }
 }
