@@ -152,19 +152,18 @@ impl<const N: usize> Lattice<N> {
 
     /// The walk over the cells crossed for `t ∈ [t_min, t_max]`, given the
     /// ray's components on the lattice's axes.
-    fn walk(&self, origin: [f64; N], direction: [f64; N], t_min: f32, t_max: f32) -> Cells<N> {
+    pub(crate) fn walk(
+        &self,
+        origin: [f64; N],
+        direction: [f64; N],
+        t_min: f64,
+        t_max: f64,
+    ) -> Cells<N> {
         let mut rel = [0.0; N];
         for axis in 0..N {
             rel[axis] = origin[axis] - self.origin[axis];
         }
-        Cells::new(
-            rel,
-            direction,
-            self.cell_size,
-            self.dims,
-            t_min as f64,
-            t_max as f64,
-        )
+        Cells::new(rel, direction, self.cell_size, self.dims, t_min, t_max)
     }
 }
 
@@ -178,7 +177,7 @@ impl Lattice2 {
     /// in order along the ray.
     pub fn cells(&self, ray: &Ray, t_min: f32, t_max: f32) -> Cells<2> {
         let (o, d) = (ray.origin.as_dvec3(), ray.direction.as_dvec3());
-        self.walk([o.x, o.z], [d.x, d.z], t_min, t_max)
+        self.walk([o.x, o.z], [d.x, d.z], t_min as f64, t_max as f64)
     }
 
     /// The centre of `cell` as `(x, z)`.
@@ -199,7 +198,7 @@ impl Lattice3 {
     /// Every cell the ray crosses for `t ∈ [t_min, t_max]`, in order.
     pub fn cells(&self, ray: &Ray, t_min: f32, t_max: f32) -> Cells<3> {
         let (o, d) = (ray.origin.as_dvec3(), ray.direction.as_dvec3());
-        self.walk(o.to_array(), d.to_array(), t_min, t_max)
+        self.walk(o.to_array(), d.to_array(), t_min as f64, t_max as f64)
     }
 }
 
@@ -344,18 +343,12 @@ impl<const N: usize> Cells<N> {
     }
 }
 
-impl<const N: usize> Iterator for Cells<N> {
-    type Item = Crossing<N>;
-
-    fn next(&mut self) -> Option<Crossing<N>> {
+impl<const N: usize> Cells<N> {
+    /// The next crossing with its `t` interval in `f64`, as computed.
+    pub(crate) fn next_exact(&mut self) -> Option<([u32; N], f64, f64, Option<Face>)> {
         while !self.done {
             let t_exit = self.next.iter().fold(self.t_end, |m, &t| m.min(t));
-            let crossing = Crossing {
-                cell: self.cell,
-                t_enter: self.t as f32,
-                t_exit: t_exit as f32,
-                face: self.face,
-            };
+            let crossing = (self.cell, self.t, t_exit, self.face);
             let positive = t_exit > self.t;
             if t_exit >= self.t_end {
                 self.done = true;
@@ -399,6 +392,19 @@ impl<const N: usize> Iterator for Cells<N> {
             }
         }
         None
+    }
+}
+
+impl<const N: usize> Iterator for Cells<N> {
+    type Item = Crossing<N>;
+
+    fn next(&mut self) -> Option<Crossing<N>> {
+        self.next_exact().map(|(cell, t0, t1, face)| Crossing {
+            cell,
+            t_enter: t0 as f32,
+            t_exit: t1 as f32,
+            face,
+        })
     }
 }
 
