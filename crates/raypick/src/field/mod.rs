@@ -46,6 +46,7 @@ pub use grid::{
     Cells, Crossing, Face, Grid, Grid2, Grid3, GridHit, Lattice, Lattice2, Lattice3, Side,
 };
 pub use heightmap::{Heightmap, HeightmapHit};
+pub use visibility::VisibilityMap;
 pub use volume::Volume;
 
 /// Why a grid, heightmap or volume could not be built.

@@ -7,6 +7,7 @@ mod any;
 mod closest;
 #[cfg(all(test, target_arch = "x86_64"))]
 mod isa_tests;
+mod line_of_sight;
 mod ray;
 mod settings;
 mod traverse;
