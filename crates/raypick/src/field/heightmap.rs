@@ -174,6 +174,22 @@ impl Heightmap {
         (i < self.width && j < self.depth).then(|| self.heights[(i + self.width * j) as usize])
     }
 
+    /// The world height of the surface above world `(x, z)` (on the
+    /// triangle under that point), or `None` off the map.
+    pub fn height_at(&self, x: f64, z: f64) -> Option<f64> {
+        let cast = Cast {
+            map: self,
+            o: DVec3::new(x - self.origin.x, 0.0, z - self.origin.z),
+            d: DVec3::Y,
+            prev: None,
+        };
+        if !cast.o.is_finite() {
+            return None;
+        }
+        cast.vertical_t(f64::NEG_INFINITY, f64::INFINITY)
+            .map(|(t, ..)| self.origin.y + t)
+    }
+
     /// Heights of cell `(i, j)`'s corners: `[h00, h10, h01, h11]`.
     fn corners(&self, i: u32, j: u32) -> [f32; 4] {
         let w = self.width as usize;
@@ -402,6 +418,12 @@ impl Cast<'_> {
 
     /// A ray with no `xz` motion: one cell, one plane.
     fn vertical(&self, t_min: f64, t_max: f64) -> Option<HeightmapHit> {
+        self.vertical_t(t_min, t_max)
+            .map(|(t, [i, j], h, half)| self.hit(i, j, h, half, t))
+    }
+
+    /// The vertical ray's `t`, cell, corner heights and triangle.
+    fn vertical_t(&self, t_min: f64, t_max: f64) -> Option<(f64, [u32; 2], [f32; 4], Half)> {
         let cells = [self.map.width - 1, self.map.depth - 1];
         let mut cell = [0u32; 2];
         for (axis, o) in [self.o.x, self.o.z].into_iter().enumerate() {
@@ -421,7 +443,7 @@ impl Cast<'_> {
         let half = self.half_at(i, j, 0.0);
         let (fx, fz) = self.frac(i, j, 0.0);
         let t = (self.height(h, half, fx, fz) - self.o.y) / self.d.y;
-        (t >= t_min && t <= t_max).then(|| self.hit(i, j, h, half, t))
+        (t >= t_min && t <= t_max).then_some((t, cell, h, half))
     }
 
     fn hit(&self, i: u32, j: u32, h: [f32; 4], half: Half, t: f64) -> HeightmapHit {
