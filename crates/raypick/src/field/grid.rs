@@ -286,7 +286,7 @@ impl<const N: usize> Cells<N> {
                 t1 = t1.min(exit);
             }
         }
-        if !(t0 < t1) {
+        if t0 >= t1 {
             return walk;
         }
         // The start cell on the moving axes: the cell whose entry plane is
