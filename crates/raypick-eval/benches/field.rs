@@ -85,10 +85,10 @@ fn march_volume(v: &Volume, ray: &Ray, step: f32, t_end: f32) -> f64 {
     tau * ray.direction.length() as f64
 }
 
-fn config(
-    c: &mut Criterion,
+fn config<'a>(
+    c: &'a mut Criterion,
     name: &str,
-) -> criterion::BenchmarkGroup<'_, criterion::measurement::WallTime> {
+) -> criterion::BenchmarkGroup<'a, criterion::measurement::WallTime> {
     let mut group = c.benchmark_group(name);
     group
         .sample_size(10)
