@@ -214,6 +214,9 @@ pub struct Cells<const N: usize> {
     cell: [u32; N],
     /// `t` of the next boundary per axis (`∞` on axes the ray does not move along).
     next: [f64; N],
+    /// `t` of the boundary after that, computed a step ahead so that its
+    /// division is not on the walk's critical path.
+    after: [f64; N],
     /// Entry `t` of the current cell.
     t: f64,
     face: Option<Face>,
@@ -226,7 +229,13 @@ impl<const N: usize> Cells<N> {
     /// sharing that plane uses.
     #[inline(always)]
     fn plane_t(&self, axis: usize, k: u32) -> f64 {
-        (k as f64 * self.size[axis] - self.rel[axis]) / self.direction[axis]
+        self.plane_t_at(axis, k as f64)
+    }
+
+    /// [`Cells::plane_t`] for a plane index that may lie beyond the grid.
+    #[inline(always)]
+    fn plane_t_at(&self, axis: usize, k: f64) -> f64 {
+        (k * self.size[axis] - self.rel[axis]) / self.direction[axis]
     }
 
     fn new(
@@ -244,6 +253,7 @@ impl<const N: usize> Cells<N> {
             dims,
             cell: [0; N],
             next: [f64::INFINITY; N],
+            after: [f64::INFINITY; N],
             t: t_min,
             face: None,
             t_end: t_max,
@@ -307,6 +317,7 @@ impl<const N: usize> Cells<N> {
                     k -= 1;
                 }
                 walk.next[axis] = walk.plane_t(axis, k + 1);
+                walk.after[axis] = walk.plane_t_at(axis, k as f64 + 2.0);
             } else {
                 while k > 0 && walk.plane_t(axis, k) <= t0 {
                     k -= 1;
@@ -315,6 +326,7 @@ impl<const N: usize> Cells<N> {
                     k += 1;
                 }
                 walk.next[axis] = walk.plane_t(axis, k);
+                walk.after[axis] = walk.plane_t_at(axis, k as f64 - 1.0);
             }
             walk.cell[axis] = k;
         }
@@ -367,7 +379,8 @@ impl<const N: usize> Cells<N> {
                             break;
                         }
                         self.cell[axis] = k + 1;
-                        self.next[axis] = self.plane_t(axis, k + 2);
+                        self.next[axis] = self.after[axis];
+                        self.after[axis] = self.plane_t_at(axis, k as f64 + 3.0);
                         self.face.get_or_insert(Face {
                             axis,
                             side: Side::Min,
@@ -378,7 +391,8 @@ impl<const N: usize> Cells<N> {
                             break;
                         }
                         self.cell[axis] = k - 1;
-                        self.next[axis] = self.plane_t(axis, k - 1);
+                        self.next[axis] = self.after[axis];
+                        self.after[axis] = self.plane_t_at(axis, k as f64 - 2.0);
                         self.face.get_or_insert(Face {
                             axis,
                             side: Side::Max,
