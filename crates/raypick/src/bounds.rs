@@ -140,11 +140,10 @@ impl BoundingSphere {
     /// when the sphere is far away.
     #[inline(always)]
     pub fn intersects_ray(&self, origin: Vec3A, direction: Vec3A, t_min: f32, t_max: f32) -> bool {
-        // Most candidates a pick reaches are hit squarely: the same test in
-        // f32 accepts them without the f64 one. Only its accepts are used,
-        // and a wrong accept costs a model traversal, never a pick.
-        self.clearly_intersects_f32(origin, direction, t_min, t_max)
-            || self.intersects_ray_f64(origin, direction, t_min, t_max)
+        // Most candidates are hit squarely or missed by far: the same test
+        // in f32 decides those without the f64 one.
+        self.clear_verdict_f32(origin, direction, t_min, t_max)
+            .unwrap_or_else(|| self.intersects_ray_f64(origin, direction, t_min, t_max))
     }
 
     /// The verdict that may reject, in f64, exact enough far from the
@@ -182,20 +181,36 @@ impl BoundingSphere {
         t1 + slack >= t_min as f64 && t0 - slack <= t_max as f64
     }
 
-    /// The ray passes within `0.87·r` of the centre (`r² − |closest|² > r²/4`)
-    /// along a chord that overlaps `[t_min, t_max]`, by the stable form in
-    /// f32: a hint, [`BoundingSphere::intersects_ray`] decides when it says
-    /// no.
+    /// The stable form in f32, where its verdict is clear: `Some(true)`
+    /// when the ray passes within `0.87·r` of the centre (`r² − |closest|²
+    /// > r²/4`) along a chord that overlaps `[t_min, t_max]`; `Some(false)`
+    /// when the line passes farther than `r` from the centre by more than
+    /// f32's rounding can explain; `None` otherwise, and for a NaN anywhere
+    /// (a zero or non-finite direction), where the f64 test decides.
+    ///
+    /// Rounding: `f = o − c` is rounded once per component (error ≤ ε·|f|),
+    /// `|tc·d| ≤ |f|`, and the products and sums add a few ε·|f| more, so
+    /// the computed `|closest|` is within about 12 ε·|f| of the true one.
+    /// The reject asks for `|closest|² > r²·(1 + 4k) + 4k·|f|²` with
+    /// `k = 2⁻¹⁶` (over 100× that bound), which implies a true distance
+    /// above `r` and so never rejects a ray the f64 test would keep.
     #[inline(always)]
-    fn clearly_intersects_f32(&self, o: Vec3A, d: Vec3A, t_min: f32, t_max: f32) -> bool {
+    fn clear_verdict_f32(&self, o: Vec3A, d: Vec3A, t_min: f32, t_max: f32) -> Option<bool> {
+        const K: f32 = 1.0 / 65536.0;
         let f = o - Vec3A::from(self.center);
         let a = d.length_squared();
         let tc = -f.dot(d) / a;
         let r2 = self.radius * self.radius;
-        let disc = r2 - (f + tc * d).length_squared();
+        let closest2 = (f + tc * d).length_squared();
+        let disc = r2 - closest2;
         let h = (disc / a).sqrt();
-        // False for a NaN anywhere (a zero or non-finite direction).
-        disc > 0.25 * r2 && tc + h >= t_min && tc - h <= t_max
+        if disc > 0.25 * r2 && tc + h >= t_min && tc - h <= t_max {
+            return Some(true);
+        }
+        let far = r2 * (1.0 + 4.0 * K) + 4.0 * K * f.length_squared();
+        // `far` is finite for every finite input the scene accepts; an
+        // infinite or NaN one fails the comparison and defers to f64.
+        (closest2 > far && far.is_finite()).then_some(false)
     }
 }
 
@@ -229,9 +244,10 @@ mod tests {
         assert!(s.radius >= minimal && s.radius < minimal * 1.0001);
     }
 
-    /// The f32 pre-test only accepts, so it cannot lose a pick; what can go
-    /// wrong is that it accepts rays that miss (wasted traversals) or
-    /// almost never accepts (dead weight). Near the origin, where f32 is
+    /// A wrong accept of the f32 pre-test costs a traversal, not a pick
+    /// (its rejects are checked in the next test); what can go wrong is
+    /// that it accepts rays that miss or almost never accepts (dead
+    /// weight). Near the origin, where f32 is
     /// well conditioned, every accept must be an f64 accept, and it must take
     /// most of the rays that pass through the inner part of the sphere.
     #[test]
@@ -249,7 +265,7 @@ mod tests {
             let d = (aim - o) * (0.5 + r().abs());
             let (t_min, t_max) = [(0.0, f32::INFINITY), (0.0, 0.7), (0.9, 1.3)]
                 [((state.f32() * 3.0) as usize).min(2)];
-            let accepted = sphere.clearly_intersects_f32(o, d, t_min, t_max);
+            let accepted = sphere.clear_verdict_f32(o, d, t_min, t_max) == Some(true);
             let truth = sphere.intersects_ray_f64(o, d, t_min, t_max);
             assert!(!accepted || truth, "{sphere:?} {o} {d} [{t_min}, {t_max}]");
             fast += accepted as usize;
@@ -269,6 +285,49 @@ mod tests {
         assert!(
             square > 5_000 && fast * 10 >= square * 9,
             "{fast} fast of {square}"
+        );
+    }
+
+    #[test]
+    fn the_f32_verdict_never_contradicts_the_f64_test() {
+        // Oracle: the f64 stable form. Rays aimed at, around and far from
+        // spheres near and far from the origin, radii from 1e-3 to 1e3,
+        // grazing rays within rounding of the rim included.
+        let mut s = Rng::new(41);
+        let (mut decided, mut rejected) = (0, 0);
+        for i in 0..200_000 {
+            let offset = [0.0, 1e3, 1e5, 1e7][i % 4];
+            let radius = 10f32.powf(s.f32() * 6.0 - 3.0);
+            let center = Vec3::new(s.f32(), s.f32(), s.f32()) * 10.0 + Vec3::splat(offset);
+            let sphere = BoundingSphere { center, radius };
+            let origin =
+                center + Vec3::new(s.f32() - 0.5, s.f32() - 0.5, s.f32() - 0.5) * radius * 40.0;
+            // Aim at a point at a random distance from the centre, up to
+            // twice the radius, some exactly at the rim.
+            let mut off =
+                Vec3::new(s.f32() - 0.5, s.f32() - 0.5, s.f32() - 0.5).normalize_or_zero();
+            off *= radius * if i % 7 == 0 { 1.0 } else { 2.0 * s.f32() };
+            let direction = (center + off - origin) * (0.1 + 5.0 * s.f32());
+            let (o, d) = (Vec3A::from(origin), Vec3A::from(direction));
+            let (t_min, t_max) = if i % 3 == 0 {
+                (0.0, f32::INFINITY)
+            } else {
+                (s.f32(), 1.0 + s.f32())
+            };
+            let exact = sphere.intersects_ray_f64(o, d, t_min, t_max);
+            if let Some(verdict) = sphere.clear_verdict_f32(o, d, t_min, t_max) {
+                decided += 1;
+                rejected += !verdict as usize;
+                assert!(
+                    verdict || !exact,
+                    "f32 rejected what f64 keeps: {sphere:?} {o:?} {d:?} [{t_min}, {t_max}]"
+                );
+            }
+        }
+        // The reject must do its job: most rays aimed beyond the rim.
+        assert!(
+            rejected > 50_000 && decided > 100_000,
+            "{rejected} rejected, {decided} decided"
         );
     }
 
