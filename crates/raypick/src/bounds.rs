@@ -182,8 +182,9 @@ impl BoundingSphere {
     }
 
     /// The stable form in f32, where its verdict is clear: `Some(true)`
-    /// when the ray passes within `0.87·r` of the centre (`r² − |closest|²
-    /// > r²/4`) along a chord that overlaps `[t_min, t_max]`; `Some(false)`
+    /// when the ray passes within `0.87·r` of the centre
+    /// (`r² − |closest|² > r²/4`) along a chord that overlaps
+    /// `[t_min, t_max]`; `Some(false)`
     /// when the line passes farther than `r` from the centre by more than
     /// f32's rounding can explain; `None` otherwise, and for a NaN anywhere
     /// (a zero or non-finite direction), where the f64 test decides.
