@@ -48,8 +48,8 @@ mod bvh;
 mod camera;
 mod default_scene;
 pub mod hit;
-mod isa;
 pub mod idbuffer;
+mod isa;
 pub mod kernel;
 pub mod load;
 mod mesh;
@@ -63,7 +63,7 @@ pub mod trackball;
 
 pub use bounds::{Aabb, BoundingSphere};
 pub use bvh::{BvhPreset, BvhStats};
-pub use camera::{Camera, CameraError, Projection};
+pub use camera::{Camera, CameraError, ClipDepth, Projection, RIGID_TOLERANCE};
 pub use default_scene::default_scene;
 pub use hit::{Hit, RayHit, TangentFrame};
 pub use load::{load_scene, load_scene_from_bytes, Format, LoadError, LoadOptions, LoadedScene};

@@ -10,8 +10,8 @@
 
 #[path = "support/projections.rs"]
 mod projections;
-use projections::{dx, gl, look_at};
 use glam::{Affine3A, Mat4, Vec2, Vec3};
+use projections::{dx, gl, look_at};
 use raypick::{Camera, CameraError, Model, Projection, Ray, RayCastSettings, Scene};
 use raypick_eval::meshes::icosphere;
 use raypick_eval::rng::Rng;

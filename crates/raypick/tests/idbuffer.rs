@@ -6,8 +6,8 @@
 
 #[path = "support/projections.rs"]
 mod projections;
-use projections::{dx, gl, look_at, vulkan};
 use glam::{Affine3A, DVec2, Quat, Vec3};
+use projections::{dx, gl, look_at, vulkan};
 use raypick::idbuffer::{IdBuffer, IdBufferSettings, PixelHit, Rect};
 use raypick::{
     default_scene, Backfaces, BvhPreset, Camera, InstanceId, Mesh, Model, Projection,

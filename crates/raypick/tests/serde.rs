@@ -31,7 +31,16 @@ fn hits_round_trip_through_json_bit_for_bit() {
         assert_eq!(back, bare);
         // The short record is flattened into the hit's object.
         let value: serde_json::Value = serde_json::from_str(&json).unwrap();
-        for key in ["instance", "triangle", "t", "u", "v", "geometric_normal", "point", "frame"] {
+        for key in [
+            "instance",
+            "triangle",
+            "t",
+            "u",
+            "v",
+            "geometric_normal",
+            "point",
+            "frame",
+        ] {
             assert!(value.get(key).is_some(), "{key} missing from {json}");
         }
         assert!(value.get("ray_hit").is_none(), "{json}");

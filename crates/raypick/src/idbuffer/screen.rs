@@ -5,21 +5,13 @@
 //! OpenGL or DirectX depth ranges, finite, infinite or reverse-Z far planes),
 //! because it never uses clip `z`.
 
-use glam::{DAffine3, DMat3, DVec2, DVec3, DVec4, Vec3};
+use glam::{DAffine3, DVec2, DVec3, DVec4, Vec3};
 
-use crate::camera::{Camera, Projection};
+pub(crate) use crate::camera::lines::cross;
+use crate::camera::lines::{Centre, PixelLines};
+use crate::camera::Camera;
 use crate::query::Ray;
 use crate::scene::Instance;
-
-/// How a camera's rays run, in view space.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Centre {
-    /// Every ray starts at this eye point (perspective).
-    Eye(DVec3),
-    /// Every ray runs along this unit direction (orthographic), the one of
-    /// its two senses that goes towards view `−z`.
-    Parallel(DVec3),
-}
 
 /// One vertex as the rasteriser sees it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,7 +81,8 @@ impl Rows {
 pub(crate) struct Screen {
     /// View space to [`Corner`].
     view: Rows,
-    centre: Centre,
+    /// The pixel rows and where they meet, for the rays.
+    lines: PixelLines,
     /// The sign of `det[h0, h1, h2]` of a triangle whose front faces the
     /// camera (its world winding's normal against the ray): +1 or −1.
     front_sign: f64,
@@ -97,107 +90,34 @@ pub(crate) struct Screen {
     world_from_view: DAffine3,
 }
 
-/// The null vector of the 3×4 matrix with rows `a`, `b`, `c`: the
-/// generalised cross product, `C_i = (−1)^i · det(minor without column i)`,
-/// so that `r · C = det[r; a; b; c]` is zero for each row.
-fn null_vector(a: DVec4, b: DVec4, c: DVec4) -> DVec4 {
-    let minor = |skip: usize| {
-        let pick = |r: DVec4| {
-            let v = r.to_array();
-            let mut out = [0.0; 3];
-            let mut k = 0;
-            for (i, x) in v.iter().enumerate() {
-                if i != skip {
-                    out[k] = *x;
-                    k += 1;
-                }
-            }
-            DVec3::from_array(out)
-        };
-        DMat3::from_cols(pick(a), pick(b), pick(c)).determinant()
-    };
-    DVec4::new(minor(0), -minor(1), minor(2), -minor(3))
-}
-
 /// `det[a, b, c]` as columns.
 pub(crate) fn det3(a: DVec3, b: DVec3, c: DVec3) -> f64 {
     a.dot(cross(b, c))
 }
 
-/// `a × b` written out, so that `cross(b, a)` is exactly `−cross(a, b)`
-/// (each product commutes, and negating a difference is exact): the two
-/// triangles on a shared edge then get exactly opposite edge functions.
-#[inline]
-pub(crate) fn cross(a: DVec3, b: DVec3) -> DVec3 {
-    DVec3::new(
-        a.y * b.z - a.z * b.y,
-        a.z * b.x - a.x * b.z,
-        a.x * b.y - a.y * b.x,
-    )
-}
-
 impl Screen {
-    /// The camera's projection as homogeneous pixel rows of `(p_view, 1)`:
-    /// the clip rows `x`, `y`, `w` (the fov and height forms written as the
-    /// matrices `Camera::project` inverts; a matrix's rows 0, 1 and 3), then
-    /// the viewport, `x_px = (x/w + 1)·W/2`, `y_px = (1 − y/w)·H/2`. `None`
-    /// for a projection that maps to no image (all rows degenerate).
+    /// The camera's projection as homogeneous pixel rows of `(p_view, 1)`
+    /// (the camera's own, [`PixelLines`]), with the depth along a pixel's
+    /// ray and the view depth. `None` for a projection that maps to no
+    /// image (all rows degenerate).
     pub fn new(camera: &Camera, width: u32, height: u32) -> Option<Self> {
-        let (w, h) = (width.max(1) as f64, height.max(1) as f64);
-        let aspect = w / h;
-        let (rx, ry, rw) = match camera.projection() {
-            Projection::Perspective { fov_y } => {
-                let k = (fov_y as f64 * 0.5).tan();
-                (
-                    DVec4::new(1.0 / (k * aspect), 0.0, 0.0, 0.0),
-                    DVec4::new(0.0, 1.0 / k, 0.0, 0.0),
-                    DVec4::new(0.0, 0.0, -1.0, 0.0),
-                )
-            }
-            Projection::Orthographic { height } => {
-                let half = height as f64 * 0.5;
-                (
-                    DVec4::new(1.0 / (half * aspect), 0.0, 0.0, 0.0),
-                    DVec4::new(0.0, 1.0 / half, 0.0, 0.0),
-                    DVec4::W,
-                )
-            }
-            Projection::Matrix(m) => {
-                let m = m.as_dmat4();
-                (m.row(0), m.row(1), m.row(3))
-            }
-        };
-        let px = (rx + rw) * (0.5 * w);
-        let py = (rw - ry) * (0.5 * h);
-        let c = null_vector(px, py, rw);
-        let scale = c.truncate().length().max(c.w.abs());
-        if !(scale > 0.0 && scale.is_finite()) {
-            return None;
-        }
-        let c = c / scale;
-        let (centre, depth, forward) = if c.w.abs() > 1e-12 {
+        let lines = PixelLines::new(camera.projection(), width, height)?;
+        let PixelLines { px, py, pw: rw, .. } = lines;
+        let (depth, forward) = match lines.centre {
             // Perspective: w vanishes at the eye and grows along every ray
             // into the image, so w over |∇w| is the distance in front of
             // the eye along the view axis: depth and view depth at once.
-            let norm = rw.truncate().length();
-            let depth = rw / norm;
-            (Centre::Eye(c.truncate() / c.w), depth, depth)
-        } else {
-            let mut dir = c.truncate().normalize();
-            if dir.z > 0.0 {
-                dir = -dir;
+            Centre::Eye(_) => {
+                let depth = rw / rw.truncate().length();
+                (depth, depth)
             }
-            (
-                Centre::Parallel(dir),
-                dir.extend(0.0),
-                DVec4::new(0.0, 0.0, -1.0, 0.0),
-            )
+            Centre::Parallel(dir) => (dir.extend(0.0), DVec4::new(0.0, 0.0, -1.0, 0.0)),
         };
         let view = Rows([px, py, rw, depth, forward]);
         let world_from_view = camera.world_from_view();
         let mut screen = Self {
             view,
-            centre,
+            lines,
             front_sign: 1.0,
             view_from_world: world_from_view.inverse(),
             world_from_view,
@@ -214,7 +134,7 @@ impl Screen {
     /// constant times `normal · direction`, so its sign tells front from
     /// back for every triangle alike.
     fn facing_sign(&self) -> Option<f64> {
-        let (at, along) = match self.centre {
+        let (at, along) = match self.lines.centre {
             Centre::Eye(eye) => {
                 let axis = self.view.0[2].truncate().normalize();
                 (eye + axis, axis)
@@ -259,28 +179,7 @@ impl Screen {
     /// the rows map onto `(x, y)`, unit direction into the image. `None`
     /// for a non-finite position.
     pub fn world_ray(&self, x: f64, y: f64) -> Option<Ray> {
-        let [px, py, pw, ..] = self.view.0;
-        // The two planes x·w − X·w = 0 and y·w − Y·w = 0 meet in the line.
-        let a = px - pw * x;
-        let b = py - pw * y;
-        let mut dir = cross(a.truncate(), b.truncate());
-        let origin = match self.centre {
-            Centre::Eye(eye) => {
-                // Into the image: where w grows.
-                if pw.truncate().dot(dir) < 0.0 {
-                    dir = -dir;
-                }
-                eye
-            }
-            Centre::Parallel(along) => {
-                if along.dot(dir) < 0.0 {
-                    dir = -dir;
-                }
-                // The line's point on the plane z = 0.
-                let m = DMat3::from_cols(a.truncate(), b.truncate(), DVec3::Z).transpose();
-                m.inverse() * DVec3::new(-a.w, -b.w, 0.0)
-            }
-        };
+        let (origin, dir) = self.lines.view_ray(x, y);
         let origin = self.world_from_view.transform_point3(origin);
         let dir = self.world_from_view.transform_vector3(dir).normalize();
         let ray = Ray::new(origin.as_vec3(), dir.as_vec3());
@@ -296,6 +195,7 @@ mod projections;
 mod tests {
     use super::projections::{dx, gl, look_at, vulkan};
     use super::*;
+    use crate::camera::Projection;
     use glam::{Mat4, Vec3};
 
     fn cameras() -> Vec<(&'static str, Camera)> {

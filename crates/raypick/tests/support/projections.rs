@@ -41,6 +41,17 @@ pub mod gl {
         )
     }
 
+    /// An infinite perspective, `near` mapped to −1 and infinity to +1.
+    pub fn perspective_infinite(fov_y: f32, aspect: f32, near: f32) -> Mat4 {
+        let f = focal(fov_y);
+        Mat4::from_cols(
+            Vec4::new(f / aspect, 0.0, 0.0, 0.0),
+            Vec4::new(0.0, f, 0.0, 0.0),
+            Vec4::new(0.0, 0.0, -1.0, -1.0),
+            Vec4::new(0.0, 0.0, -2.0 * near, 0.0),
+        )
+    }
+
     /// An orthographic box, `near` mapped to −1 and `far` to +1.
     pub fn orthographic(l: f32, r: f32, b: f32, t: f32, near: f32, far: f32) -> Mat4 {
         Mat4::from_cols(
@@ -72,6 +83,22 @@ pub mod dx {
         )
     }
 
+    /// A finite reverse-Z perspective, `near` mapped to 1 and `far` to 0.
+    pub fn perspective_reverse(fov_y: f32, aspect: f32, near: f32, far: f32) -> Mat4 {
+        perspective(fov_y, aspect, far, near)
+    }
+
+    /// An infinite perspective, `near` mapped to 0 and infinity to 1.
+    pub fn perspective_infinite(fov_y: f32, aspect: f32, near: f32) -> Mat4 {
+        let f = focal(fov_y);
+        Mat4::from_cols(
+            Vec4::new(f / aspect, 0.0, 0.0, 0.0),
+            Vec4::new(0.0, f, 0.0, 0.0),
+            Vec4::new(0.0, 0.0, -1.0, -1.0),
+            Vec4::new(0.0, 0.0, -near, 0.0),
+        )
+    }
+
     /// An infinite reverse-Z perspective (Bevy's default): `near` mapped to
     /// depth 1, infinity to 0.
     pub fn perspective_infinite_reverse(fov_y: f32, aspect: f32, near: f32) -> Mat4 {
@@ -91,7 +118,12 @@ pub mod dx {
             Vec4::new(2.0 / (r - l), 0.0, 0.0, 0.0),
             Vec4::new(0.0, 2.0 / (t - b), 0.0, 0.0),
             Vec4::new(0.0, 0.0, 1.0 / (near - far), 0.0),
-            Vec4::new(-(r + l) / (r - l), -(t + b) / (t - b), near / (near - far), 1.0),
+            Vec4::new(
+                -(r + l) / (r - l),
+                -(t + b) / (t - b),
+                near / (near - far),
+                1.0,
+            ),
         )
     }
 }
