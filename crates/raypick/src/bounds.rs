@@ -3,6 +3,21 @@
 
 use glam::{Affine3A, DVec3, Vec3, Vec3A};
 
+/// The largest coordinate magnitude, `2^40 ≈ 1.1·10^12`, a mesh position
+/// (model space) or an instance's world bounds may have. Differences of
+/// two coordinates are then at most `2^41`, and the triple products the
+/// triangle kernels form from three of them at most `2^123`, below
+/// `f32::MAX ≈ 2^128`; squared box and sphere extents stay below `2^84`.
+/// Past it the derived bounds, spheres and edge products overflow to
+/// infinity or NaN, and every ray would miss.
+pub const COORDINATE_LIMIT: f32 = 1_099_511_627_776.0;
+
+/// `true` when every coordinate of `p` is finite and within
+/// [`COORDINATE_LIMIT`].
+pub(crate) fn within_limit(p: Vec3) -> bool {
+    p.abs().cmple(Vec3::splat(COORDINATE_LIMIT)).all()
+}
+
 /// An axis-aligned box `[min, max]` (inclusive), in whatever space its
 /// points were given.
 #[derive(Clone, Copy, Debug, PartialEq)]

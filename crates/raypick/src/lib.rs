@@ -61,7 +61,7 @@ pub mod shapes;
 pub mod tangent;
 pub mod trackball;
 
-pub use bounds::{Aabb, BoundingSphere};
+pub use bounds::{Aabb, BoundingSphere, COORDINATE_LIMIT};
 pub use bvh::{BvhPreset, BvhStats};
 pub use camera::{Camera, CameraError, ClipDepth, Projection, RIGID_TOLERANCE};
 pub use default_scene::default_scene;

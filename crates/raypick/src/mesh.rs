@@ -3,6 +3,7 @@
 use glam::{Vec2, Vec3, Vec4};
 use thiserror::Error;
 
+use crate::bounds::{within_limit, COORDINATE_LIMIT};
 use crate::tangent::{generate_tangents, TangentMethod};
 
 /// A triangle mesh in its own model space.
@@ -58,6 +59,20 @@ pub enum MeshError {
         /// Vertex number.
         vertex: usize,
     },
+    /// A position has a coordinate beyond [`COORDINATE_LIMIT`](crate::COORDINATE_LIMIT),
+    /// where the bounds and products derived from it would overflow f32.
+    #[error(
+        "position {vertex} has a coordinate of magnitude {value:e}, beyond the limit ±{limit:e} \
+         (2^40) within which bounds and intersection products stay finite in f32"
+    )]
+    CoordinateOutOfRange {
+        /// Vertex number.
+        vertex: usize,
+        /// The position's largest coordinate magnitude.
+        value: f32,
+        /// [`COORDINATE_LIMIT`](crate::COORDINATE_LIMIT).
+        limit: f32,
+    },
     /// An attribute's length differs from the number of positions.
     #[error("{attribute} has {found} entries, expected {expected} (one per position)")]
     AttributeLength {
@@ -85,7 +100,7 @@ impl Mesh {
     /// A mesh from model-space positions and counter-clockwise triangles.
     ///
     /// Errors: [`MeshError::Empty`], [`MeshError::IndexOutOfRange`],
-    /// [`MeshError::NonFinitePosition`].
+    /// [`MeshError::NonFinitePosition`], [`MeshError::CoordinateOutOfRange`].
     pub fn new(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Result<Self, MeshError> {
         if positions.is_empty() || triangles.is_empty() {
             return Err(MeshError::Empty {
@@ -95,6 +110,14 @@ impl Mesh {
         }
         if let Some(vertex) = positions.iter().position(|p| !p.is_finite()) {
             return Err(MeshError::NonFinitePosition { vertex });
+        }
+        if let Some(vertex) = positions.iter().position(|&p| !within_limit(p)) {
+            let value = positions[vertex].abs().max_element();
+            return Err(MeshError::CoordinateOutOfRange {
+                vertex,
+                value,
+                limit: COORDINATE_LIMIT,
+            });
         }
         let vertex_count = positions.len();
         for (triangle, tri) in triangles.iter().enumerate() {

@@ -4,7 +4,7 @@
 use glam::{Affine3A, Mat3A};
 
 use super::{ModelId, SceneError, Source};
-use crate::bounds::BoundingSphere;
+use crate::bounds::{BoundingSphere, COORDINATE_LIMIT};
 use crate::model::Model;
 
 /// One placement of a model. Tens of bytes: never a copy of geometry.
@@ -50,6 +50,19 @@ impl Instance {
     ) -> Result<Self, SceneError> {
         if !world_from_local.is_finite() {
             return Err(SceneError::NonFiniteTransform);
+        }
+        // Bounds first: a transform that overflows them also overflows its
+        // determinant, and "beyond the limit" is the clearer answer.
+        let world_box = model.aabb().transformed(&world_from_local);
+        let extent = world_box.min.abs().max(world_box.max.abs()).max_element();
+        // The box is padded by 8 ε of its magnitude (plus rounding): a mesh
+        // at the limit placed with the identity stays within 16 ε of it.
+        // NaN fails the comparison too.
+        if !(extent <= COORDINATE_LIMIT * (1.0 + 16.0 * f32::EPSILON)) {
+            return Err(SceneError::WorldBoundsOutOfRange {
+                extent,
+                limit: COORDINATE_LIMIT,
+            });
         }
         let det = world_from_local.matrix3.determinant();
         let local_from_world = world_from_local.inverse();

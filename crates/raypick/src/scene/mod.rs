@@ -84,6 +84,18 @@ pub enum SceneError {
     /// inverse is not finite).
     #[error("transform is singular (determinant {0:e})")]
     SingularTransform(f32),
+    /// The transform puts the model's world bounds beyond
+    /// [`COORDINATE_LIMIT`](crate::COORDINATE_LIMIT), where the top level's
+    /// boxes and the instance's sphere would overflow f32.
+    #[error(
+        "transform puts the instance's world bounds at {extent:e}, beyond the limit ±{limit:e} (2^40)"
+    )]
+    WorldBoundsOutOfRange {
+        /// The largest world-bound coordinate magnitude (may be infinite).
+        extent: f32,
+        /// [`COORDINATE_LIMIT`](crate::COORDINATE_LIMIT).
+        limit: f32,
+    },
 }
 
 /// Models, instances and the top-level BVH.
