@@ -8,6 +8,7 @@
 
 pub mod accuracy;
 pub mod bench;
+pub mod build_shapes;
 pub mod chart;
 #[cfg(feature = "embree")]
 pub mod crosscheck;
