@@ -28,6 +28,9 @@ use crate::scene::{Scene, SceneError, Source};
 mod gltf;
 #[cfg(feature = "obj")]
 mod obj;
+mod reference;
+
+pub use reference::ReferenceProblem;
 
 /// How to load a scene file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -46,13 +49,22 @@ pub struct LoadOptions {
     /// Most instances (after glTF node references and
     /// EXT_mesh_gpu_instancing are expanded).
     pub max_instances: usize,
+    /// Most bytes a referenced file (an OBJ `.mtl`, a glTF buffer) may
+    /// have; a glTF buffer is read only up to its `byteLength`.
+    pub max_reference_bytes: u64,
+    /// Whether referenced files may lie outside the scene file's folder
+    /// (absolute paths, `..`, symbolic links out). Off by default: a
+    /// scene file from elsewhere must not make the loader read any file on
+    /// the machine.
+    pub allow_outside_folder: bool,
 }
 
 impl Default for LoadOptions {
     /// `TEXCOORD_0`, the default preset, and limits far above real editor
     /// scenes (10^7 triangles, 10^5 instances) yet small enough that a
     /// hostile file cannot exhaust memory: 2^25 vertices, 2^25 triangles
-    /// (about 3 GB with BVHs), 2^22 instances.
+    /// (about 3 GB with BVHs), 2^22 instances, 2^31 bytes (2 GiB) per
+    /// referenced file, references inside the scene file's folder only.
     fn default() -> Self {
         Self {
             texcoord_set: 0,
@@ -60,6 +72,8 @@ impl Default for LoadOptions {
             max_vertices: 1 << 25,
             max_triangles: 1 << 25,
             max_instances: 1 << 22,
+            max_reference_bytes: 1 << 31,
+            allow_outside_folder: false,
         }
     }
 }
@@ -76,6 +90,14 @@ impl LoadOptions {
     /// Sets [`LoadOptions::preset`].
     pub fn with_preset(self, preset: BvhPreset) -> Self {
         Self { preset, ..self }
+    }
+
+    /// Sets [`LoadOptions::allow_outside_folder`].
+    pub fn with_outside_folder_allowed(self, allow_outside_folder: bool) -> Self {
+        Self {
+            allow_outside_folder,
+            ..self
+        }
     }
 }
 
@@ -257,6 +279,18 @@ pub enum LoadError {
         count: usize,
         /// The limit it exceeds.
         limit: usize,
+    },
+    /// A file the scene file references (`mtllib`, a buffer `uri`) was
+    /// refused before it was read.
+    #[error("{}: referenced file '{reference}': {problem}", path.display())]
+    Reference {
+        /// The scene file.
+        path: PathBuf,
+        /// The reference as the scene file wrote it.
+        reference: String,
+        /// Why it was refused.
+        #[source]
+        problem: ReferenceProblem,
     },
     /// The file holds no triangle that could be placed in a scene (empty,
     /// only points and lines, or every instance skipped).

@@ -12,7 +12,15 @@
 //!   keeps only referenced ones), so mesh vertex indices are per model, not
 //!   the file's `v` numbers.
 //! - A missing or unreadable `.mtl` is a note: picking needs no materials.
+//!   One outside the OBJ's folder, not a regular file or too large is a
+//!   [`LoadError::Reference`].
+//! - Line elements (`l`) are dropped with a note, not triangulated (tobj
+//!   reads `l 1 2 3` as a triangle); so is a `usemtl` without a name.
+//! - Bytes that are not UTF-8 are read as U+FFFD (with a note): harmless in
+//!   a comment or a name; in a number the line fails to parse. Errors name
+//!   the file's line.
 
+use std::borrow::Cow;
 use std::cell::RefCell;
 use std::io::BufRead;
 use std::path::Path;
@@ -38,11 +46,17 @@ pub(super) fn parse(
         line,
         source: Box::new(source),
     };
+    let (text, dropped) = prepare(bytes);
+    let bytes = text.as_bytes();
     check_face_indices(bytes).map_err(|(line, e)| obj_error(Some(line), e))?;
-    let notes = RefCell::new(Vec::new());
-    let load_mtl = |mtl: &Path| load_mtl(base, mtl, &notes);
-    let (models, _materials) = tobj::load_obj_buf(&mut &bytes[..], &TOBJ_OPTIONS, load_mtl)
-        .map_err(|e| obj_error(None, e))?;
+    let notes = RefCell::new(dropped);
+    let refused = RefCell::new(None);
+    let load_mtl = |mtl: &Path| load_mtl(base, mtl, path, options, &notes, &refused);
+    let loaded = tobj::load_obj_buf(&mut &bytes[..], &TOBJ_OPTIONS, load_mtl);
+    if let Some(e) = refused.into_inner() {
+        return Err(e);
+    }
+    let (models, _materials) = loaded.map_err(|e| obj_error(first_failing_line(&text, e), e))?;
     let mut parsed = Parsed {
         notes: notes.into_inner(),
         ..Parsed::default()
@@ -99,8 +113,17 @@ pub(super) fn parse(
 }
 
 /// Reads a `.mtl` named by `mtllib` only to let tobj split models at
-/// material changes as it always does; problems become notes.
-fn load_mtl(base: Option<&Path>, mtl: &Path, notes: &RefCell<Vec<String>>) -> tobj::MTLLoadResult {
+/// material changes as it always does. A missing or malformed one is a
+/// note; one the reference checks refuse (outside the folder, not a regular
+/// file, too large) is stored in `refused`, the load's error.
+fn load_mtl(
+    base: Option<&Path>,
+    mtl: &Path,
+    scene: &Path,
+    options: &LoadOptions,
+    notes: &RefCell<Vec<String>>,
+    refused: &RefCell<Option<LoadError>>,
+) -> tobj::MTLLoadResult {
     let note = |what: String| {
         notes
             .borrow_mut()
@@ -110,10 +133,17 @@ fn load_mtl(base: Option<&Path>, mtl: &Path, notes: &RefCell<Vec<String>>) -> to
         note("material library not loaded (in-memory load)".into());
         return Err(tobj::LoadError::OpenFileFailed);
     };
-    let text = match std::fs::read(base.join(mtl)) {
+    let reference = mtl.to_string_lossy();
+    let text = match super::reference::read(scene, base, &reference, mtl, u64::MAX, options) {
         Ok(text) => text,
+        Err(LoadError::Io { source, .. }) => {
+            note(format!(
+                "material library missing ({source}); materials ignored"
+            ));
+            return Err(tobj::LoadError::OpenFileFailed);
+        }
         Err(e) => {
-            note(format!("material library missing ({e}); materials ignored"));
+            refused.borrow_mut().get_or_insert(e);
             return Err(tobj::LoadError::OpenFileFailed);
         }
     };
@@ -131,6 +161,92 @@ fn load_mtl(base: Option<&Path>, mtl: &Path, notes: &RefCell<Vec<String>>) -> to
         return Err(tobj::LoadError::MaterialParseError);
     }
     tobj::load_mtl_buf(&mut &text[..]).inspect_err(|e| note(format!("{e}; materials ignored")))
+}
+
+/// The file's text as tobj should see it, and notes on what was changed:
+/// bytes that are not UTF-8 become U+FFFD, and line elements (`l`) and
+/// `usemtl` lines without a name become empty lines (so line numbers stay
+/// the file's). Borrowed when nothing changes.
+fn prepare(bytes: &[u8]) -> (Cow<'_, str>, Vec<String>) {
+    let text = String::from_utf8_lossy(bytes);
+    let mut notes = Vec::new();
+    if let Cow::Owned(_) = text {
+        let bad = text.lines().position(|l| l.contains('\u{FFFD}'));
+        notes.push(format!(
+            "bytes that are not UTF-8 read as U+FFFD (first on line {})",
+            bad.map_or(0, |l| l + 1)
+        ));
+    }
+    let skipped = |line: &str| match line.split_whitespace().next() {
+        Some("l") => Some("l"),
+        Some("usemtl") if line.split_whitespace().nth(1).is_none() => Some("usemtl"),
+        _ => None,
+    };
+    let mut counts = [0usize; 2];
+    let mut first = [0usize; 2];
+    for (n, line) in text.lines().enumerate() {
+        if let Some(kind) = skipped(line) {
+            let k = (kind == "usemtl") as usize;
+            if counts[k] == 0 {
+                first[k] = n + 1;
+            }
+            counts[k] += 1;
+        }
+    }
+    if counts[0] > 0 {
+        notes.push(format!(
+            "{} line elements (l) dropped, from line {}: lines are not picked",
+            counts[0], first[0]
+        ));
+    }
+    if counts[1] > 0 {
+        notes.push(format!(
+            "{} usemtl without a material name ignored, from line {}",
+            counts[1], first[1]
+        ));
+    }
+    if counts == [0, 0] {
+        return (text, notes);
+    }
+    let mut out = String::with_capacity(text.len());
+    for line in text.split_inclusive('\n') {
+        if skipped(line).is_some() {
+            out.extend(line.chars().filter(|&c| c == '\r' || c == '\n'));
+        } else {
+            out.push_str(line);
+        }
+    }
+    (Cow::Owned(out), notes)
+}
+
+/// The 1-based line where tobj's `error` arises: the shortest run of
+/// first lines that tobj refuses with the same error (found by bisection;
+/// tobj stops at the first line it cannot parse). Run only once a load has
+/// failed. `None` when no prefix reproduces it.
+fn first_failing_line(text: &str, error: tobj::LoadError) -> Option<usize> {
+    let ends: Vec<usize> = text
+        .match_indices('\n')
+        .map(|(i, _)| i + 1)
+        .chain((!text.ends_with('\n')).then_some(text.len()))
+        .collect();
+    let fails = |lines: usize| {
+        let no_mtl = |_: &Path| Err(tobj::LoadError::OpenFileFailed);
+        let prefix = &text.as_bytes()[..ends[lines - 1]];
+        tobj::load_obj_buf(&mut &prefix[..], &TOBJ_OPTIONS, no_mtl).err() == Some(error)
+    };
+    let (mut lo, mut hi) = (1, ends.len());
+    if hi == 0 || !fails(hi) {
+        return None;
+    }
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if fails(mid) {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    Some(lo)
 }
 
 /// Checks every face (`f`) and line (`l`) index before tobj sees it, with

@@ -2,7 +2,7 @@
 //! (GLB binary chunk, `data:` URIs, external files) and URI decoding.
 
 use std::borrow::Cow;
-use std::path::PathBuf;
+use std::path::Path;
 
 use super::Loader;
 use crate::load::LoadError;
@@ -84,7 +84,9 @@ impl<'a> Loader<'a> {
                     "refers to the GLB BIN chunk, but the file has none".into(),
                 )
             })?),
-            ::gltf::buffer::Source::Uri(uri) => Cow::Owned(self.read_uri(index, uri)?),
+            ::gltf::buffer::Source::Uri(uri) => {
+                Cow::Owned(self.read_uri(index, uri, buffer.length() as u64)?)
+            }
         };
         if data.len() < buffer.length() {
             return Err(self.buffer_error(
@@ -99,7 +101,14 @@ impl<'a> Loader<'a> {
         Ok(cell.get_or_init(|| data))
     }
 
-    pub(super) fn read_uri(&self, index: usize, uri: &str) -> Result<Vec<u8>, LoadError> {
+    /// The bytes of buffer `index`'s `uri` (a data URI, or a file read up
+    /// to `byte_length` bytes with the reference checks).
+    pub(super) fn read_uri(
+        &self,
+        index: usize,
+        uri: &str,
+        byte_length: u64,
+    ) -> Result<Vec<u8>, LoadError> {
         if let Some(rest) = uri.strip_prefix("data:") {
             let Some((_, payload)) = rest.split_once(";base64,") else {
                 return Err(self.buffer_error(index, "data URI is not base64".into()));
@@ -128,8 +137,14 @@ impl<'a> Loader<'a> {
                 format!("URI '{uri}' is not valid UTF-8 once decoded"),
             )
         })?;
-        let file: PathBuf = base.join(relative);
-        std::fs::read(&file).map_err(|source| LoadError::Io { path: file, source })
+        crate::load::reference::read(
+            self.path,
+            base,
+            uri,
+            Path::new(&relative),
+            byte_length,
+            self.options,
+        )
     }
 }
 

@@ -88,8 +88,19 @@ pub(super) fn parse(
         path: path.to_owned(),
         source: Box::new(source),
     };
-    let mut root: json::Root = json::deserialize::from_slice(json_bytes)
-        .map_err(|e| gltf_error(::gltf::Error::Deserialize(e)))?;
+    let unsupported_version = |version: String| LoadError::Unsupported {
+        path: path.to_owned(),
+        what: format!("glTF {version} is not supported: version 2.0 required"),
+    };
+    let mut root: json::Root = json::deserialize::from_slice(json_bytes).map_err(|e| {
+        older_version(json_bytes).map_or_else(
+            || gltf_error(::gltf::Error::Deserialize(e)),
+            unsupported_version,
+        )
+    })?;
+    if !root.asset.version.starts_with("2.") {
+        return Err(unsupported_version(root.asset.version.clone()));
+    }
     let mut notes = Vec::new();
     for ext in std::mem::take(&mut root.extensions_required) {
         if UNSUPPORTED_GEOMETRY.contains(&ext.as_str()) {
@@ -125,6 +136,25 @@ pub(super) fn parse(
     };
     loader.walk()?;
     Ok(loader.parsed)
+}
+
+/// The version of a glTF JSON that did not deserialize as glTF 2.0, when it
+/// says it is another one: `asset.version` other than `2.x`, or, with no
+/// version, the named maps where 2.0 has arrays (`"buffers": {"name":
+/// …}`, glTF 1.0). `None` for anything else (then the parser's own error
+/// stands).
+fn older_version(json_bytes: &[u8]) -> Option<String> {
+    let value: json::Value = json::deserialize::from_slice(json_bytes).ok()?;
+    match value.get("asset").and_then(|a| a.get("version")) {
+        Some(json::Value::String(v)) if !v.starts_with("2.") => return Some(v.clone()),
+        Some(json::Value::Number(n)) => return Some(n.to_string()),
+        Some(_) => return None,
+        None => {}
+    }
+    let maps = ["accessors", "buffers", "bufferViews", "meshes", "nodes"]
+        .iter()
+        .any(|k| value.get(k).is_some_and(json::Value::is_object));
+    maps.then(|| "1.0".to_owned())
 }
 
 /// The gltf crate's validation indexes `accessors[POSITION]` before checking
