@@ -82,7 +82,7 @@ fn regression_an_instance_moved_past_the_limit_is_refused() {
     for transform in bad {
         match scene.add_instance(m, transform) {
             Err(SceneError::WorldBoundsOutOfRange { extent, limit }) => {
-                assert!(!(extent <= limit), "{extent} within {limit}")
+                assert!(extent.is_nan() || extent > limit, "{extent} within {limit}")
             }
             other => panic!("{transform:?}: {other:?}"),
         }

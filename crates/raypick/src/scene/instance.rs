@@ -57,8 +57,9 @@ impl Instance {
         let extent = world_box.min.abs().max(world_box.max.abs()).max_element();
         // The box is padded by 8 ε of its magnitude (plus rounding): a mesh
         // at the limit placed with the identity stays within 16 ε of it.
-        // NaN fails the comparison too.
-        if !(extent <= COORDINATE_LIMIT * (1.0 + 16.0 * f32::EPSILON)) {
+        let within = extent <= COORDINATE_LIMIT * (1.0 + 16.0 * f32::EPSILON);
+        // NaN is not within.
+        if !within {
             return Err(SceneError::WorldBoundsOutOfRange {
                 extent,
                 limit: COORDINATE_LIMIT,
