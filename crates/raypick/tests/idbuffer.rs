@@ -521,12 +521,14 @@ fn bad_input_gets_an_empty_answer_and_no_panic() {
         .instances()
         .iter()
         .all(|&i| i != pixel.instance));
-    // Coordinates near the f32 limit: drawn, no overflow.
+    // Coordinates at the mesh limit (2^40; beyond it, as at 2e38, meshes
+    // are refused): drawn, no overflow.
+    let l = raypick::COORDINATE_LIMIT;
     let huge = Mesh::new(
         vec![
-            Vec3::new(-2e38, -2e38, -1e38),
-            Vec3::new(2e38, -2e38, -1e38),
-            Vec3::new(0.0, 2e38, -1e38),
+            Vec3::new(-l, -l, -0.5 * l),
+            Vec3::new(l, -l, -0.5 * l),
+            Vec3::new(0.0, l, -0.5 * l),
         ],
         vec![[0, 1, 2]],
     )

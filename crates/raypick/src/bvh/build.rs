@@ -199,11 +199,12 @@ pub(crate) fn build_triangles(triangles: &[Triangle], preset: BvhPreset) -> Bvh2
     }
     bvh.refit_all();
     let limit = depth_limit(boxes.len());
+    let budget = reinsertion_budget(&boxes, total);
     let mut reinsertion = ReinsertionOptimizer::default();
     reinsert_within(
         &mut bvh,
         &mut reinsertion,
-        params.reinsertion_batch_ratio,
+        params.reinsertion_batch_ratio * budget,
         limit,
     );
     collapse(
@@ -214,7 +215,9 @@ pub(crate) fn build_triangles(triangles: &[Triangle], preset: BvhPreset) -> Bvh2
     reinsert_within(
         &mut bvh,
         &mut reinsertion,
-        params.reinsertion_batch_ratio * params.post_collapse_reinsertion_batch_ratio_multiplier,
+        params.reinsertion_batch_ratio
+            * params.post_collapse_reinsertion_batch_ratio_multiplier
+            * budget,
         limit,
     );
     for p in &mut bvh.primitive_indices {
@@ -222,6 +225,27 @@ pub(crate) fn build_triangles(triangles: &[Triangle], preset: BvhPreset) -> Bvh2
     }
     bvh.uses_spatial_splits = params.pre_split;
     bvh
+}
+
+/// The share of the preset's reinsertion batch a build over `boxes` (with
+/// union `total`) can afford: `min(1, 8·log₂ n / overlap)`, where
+/// `overlap = Σ area(box) / area(total)` is how many boxes a ray through
+/// the root meets on average. Each reinsertion searches the tree for the
+/// best place, and the search prunes only nodes the moved box does not
+/// overlap, so it visits about `overlap` nodes; batches of `ratio·n` then
+/// cost `ratio·n·overlap`, quadratic for needles that all cross the mesh
+/// (`overlap ≈ n/4`: 10^5 needles spent 0.5 s in reinsertion where random
+/// triangles spent 0.08 s). The budget bounds it by `8·ratio·n·log₂ n`;
+/// ordinary meshes keep the whole batch.
+fn reinsertion_budget(boxes: &[ObvhsAabb], total: ObvhsAabb) -> f32 {
+    let root = total.half_area();
+    let overlap = boxes.iter().map(ObvhsAabb::half_area).sum::<f32>() / root;
+    let log2 = (usize::BITS - boxes.len().max(1).leading_zeros()) as f32;
+    if overlap > 0.0 && overlap.is_finite() {
+        (8.0 * log2 / overlap).min(1.0)
+    } else {
+        1.0
+    }
 }
 
 /// The deepest a binary tree over `n` primitives may become through
