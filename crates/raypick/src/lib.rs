@@ -63,9 +63,9 @@ pub mod shapes;
 pub mod tangent;
 pub mod trackball;
 
-pub use bounds::{Aabb, BoundingSphere};
+pub use bounds::{Aabb, BoundingSphere, COORDINATE_LIMIT};
 pub use bvh::{BvhPreset, BvhStats};
-pub use camera::{Camera, CameraError, Projection};
+pub use camera::{Camera, CameraError, ClipDepth, Projection, RIGID_TOLERANCE};
 pub use default_scene::default_scene;
 pub use hit::{Hit, RayHit, TangentFrame};
 pub use load::{load_scene, load_scene_from_bytes, Format, LoadError, LoadOptions, LoadedScene};
