@@ -380,7 +380,12 @@ pub fn run(config: &BenchConfig, mut on_row: impl FnMut(&Row)) -> BenchReport {
                     hit_fraction: hits as f64 / rays.len().max(1) as f64,
                     median_ns: (median_ns - harness_ns).max(0.0),
                     p99_ns: (p99_ns - harness_ns).max(0.0),
-                    batch_ns: (batch - harness_batch).max(0.0),
+                    // NaN (not measured) stays NaN: `f64::max` would make it 0.
+                    batch_ns: if batch.is_nan() {
+                        batch
+                    } else {
+                        (batch - harness_batch).max(0.0)
+                    },
                     build_ms: m.build_ms,
                     bytes_per_triangle: m.bytes_per_triangle,
                     picks: n,
@@ -466,7 +471,7 @@ fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
             })
             .map_or(f64::NAN, |b| b.median_ns);
         s += &format!(
-            "| {} | {} | {} ({:.0} %) | {} | {:.0} | {:.0} | {:.0} | {:.2} | {:.1} | {} |\n",
+            "| {} | {} | {} ({:.0} %) | {} | {:.0} | {:.0} | {} | {:.2} | {:.1} | {} |\n",
             r.instances,
             r.triangles,
             r.rays,
@@ -474,7 +479,11 @@ fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
             r.method,
             r.median_ns,
             r.p99_ns,
-            r.batch_ns,
+            if r.batch_ns.is_nan() {
+                "-".into()
+            } else {
+                format!("{:.0}", r.batch_ns)
+            },
             r.median_ns / base,
             r.build_ms,
             if r.bytes_per_triangle > 0.0 {
