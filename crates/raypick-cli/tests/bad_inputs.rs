@@ -341,6 +341,21 @@ fn every_bad_input_ends_in_a_result_or_one_line() {
         std::fs::write(&path, text).unwrap();
         cases.push((strings(&["scene", path.to_str().unwrap()]), Vec::new()));
     }
+    // A material library that is a FIFO no one writes to: opening it would
+    // block for ever.
+    let fifo = dir.join("pipe.mtl");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success(), "mkfifo {}", fifo.display());
+    let fifo_obj = dir.join("fifo_mtl.obj");
+    std::fs::write(
+        &fifo_obj,
+        "mtllib pipe.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    cases.push((strings(&["scene", fifo_obj.to_str().unwrap()]), Vec::new()));
     let mut failures = Vec::new();
     for (args, stdin) in &cases {
         match run(args, stdin, &dir) {
