@@ -292,6 +292,25 @@ impl Model {
         );
     }
 
+    /// Visits the mesh triangle of every leaf slot whose leaf box, and
+    /// every ancestor's, `keep` accepts (model-space boxes): region
+    /// selection and snapping cull by a frustum this way. `visit` may
+    /// break. A triangle split across leaves (the `Slow` presets) is
+    /// visited once per leaf.
+    pub(crate) fn for_each_triangle_where(
+        &self,
+        keep: impl FnMut(&Aabb) -> bool,
+        mut visit: impl FnMut(u32) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let packets = &self.packets;
+        self.bvh.for_each_leaf_where(keep, |first, count| {
+            for slot in first as usize..(first + count) as usize {
+                visit(packets[slot / 4].id(slot % 4))?;
+            }
+            ControlFlow::Continue(())
+        })
+    }
+
     /// Visits every triangle the local ray meets in `[t_min, t_max]`, leaves
     /// nearest first; `visit` may shrink `t_max` or break. In instruction
     /// set `I` (inlined into its caller, as everything below, except each

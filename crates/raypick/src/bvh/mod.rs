@@ -15,6 +15,7 @@
 //! test is pbrt's conservative one.
 
 mod build;
+mod cull;
 mod slab;
 mod traverse;
 mod wide;

@@ -83,6 +83,7 @@ mod tests;
 use std::fmt;
 
 pub use buffer::{IdBuffer, PixelHit};
+pub(crate) use screen::{Corner, Rows, Screen};
 
 use crate::query::{Backfaces, InstanceFilter};
 use crate::scene::InstanceId;

@@ -69,6 +69,21 @@ impl Rows {
         self.corner(p.as_dvec3())
     }
 
+    /// The linear function `a·(x·w) + b·(y·w) + c·w` of a point: positive
+    /// in front of the camera exactly where the pixel line `a·x + b·y + c`
+    /// is (`w > 0`), so a half-plane of pixels becomes a half-space of
+    /// points, as a plane `(n, d)` of `n·p + d`.
+    #[inline]
+    pub fn pixel_plane(&self, a: f64, b: f64, c: f64) -> DVec4 {
+        self.0[0] * a + self.0[1] * b + self.0[2] * c
+    }
+
+    /// The view depth ([`Corner::forward`]) as a plane `(n, d)` of `n·p + d`.
+    #[inline]
+    pub fn forward_plane(&self) -> DVec4 {
+        self.0[4]
+    }
+
     /// These rows composed with `affine` (which maps into their space).
     fn after(&self, affine: &DAffine3) -> Self {
         let m = affine.matrix3;
@@ -245,6 +260,11 @@ impl Screen {
             translation: DVec3::from(Vec3::from(a.translation)),
         };
         self.view.after(&(self.view_from_world * world_from_local))
+    }
+
+    /// The rows of world-space points.
+    pub fn world_rows(&self) -> Rows {
+        self.view.after(&self.view_from_world)
     }
 
     /// The corner of a world-space point.

@@ -99,6 +99,8 @@ pub struct Scene {
     pub(crate) models: Vec<Model>,
     pub(crate) instances: Vec<Option<Instance>>,
     pub(crate) top: OnceLock<TopLevel>,
+    /// Edits so far ([`Scene::generation`]).
+    generation: u64,
 }
 
 impl Scene {
@@ -109,6 +111,7 @@ impl Scene {
 
     /// Adds a model; any number of instances may share it.
     pub fn add_model(&mut self, model: Model) -> ModelId {
+        self.generation += 1;
         self.models.push(model);
         ModelId(self.models.len() as u32 - 1)
     }
@@ -137,6 +140,7 @@ impl Scene {
             .ok_or(SceneError::UnknownModel(model))?;
         let instance = Instance::new(model, world_from_local, mask, source, m)?;
         let b = world_box(&instance, &self.models);
+        self.generation += 1;
         self.instances.push(Some(instance));
         let index = self.instances.len() - 1;
         if let Some(top) = self.top.get_mut() {
@@ -161,6 +165,7 @@ impl Scene {
         let model = &self.models[inst.model.0 as usize];
         // All or nothing: on an error the instance is left as it was.
         *inst = Instance::new(inst.model, world_from_local, inst.mask, inst.source, model)?;
+        self.generation += 1;
         let b = world_box(inst, &self.models);
         if let Some(top) = self.top.get_mut() {
             // Refit in place while the tree's quality lasts; after many edits
@@ -175,6 +180,7 @@ impl Scene {
     /// Sets an instance's mask.
     pub fn set_mask(&mut self, id: InstanceId, mask: u32) -> Result<(), SceneError> {
         self.instance_mut(id)?.mask = mask;
+        self.generation += 1;
         Ok(())
     }
 
@@ -185,6 +191,7 @@ impl Scene {
             .get_mut(id.0 as usize)
             .and_then(Option::take)
             .ok_or(SceneError::UnknownInstance(id))?;
+        self.generation += 1;
         // The top level still lists it; queries skip removed slots.
         Ok(removed)
     }
@@ -194,6 +201,14 @@ impl Scene {
             .get_mut(id.0 as usize)
             .and_then(Option::as_mut)
             .ok_or(SceneError::UnknownInstance(id))
+    }
+
+    /// A count of the edits made so far (models and instances added,
+    /// moved, re-masked or removed; a refused edit does not count): equal
+    /// values mean nothing changed between two queries, so cached answers
+    /// (a click-cycling list) are still right.
+    pub fn generation(&self) -> u64 {
+        self.generation
     }
 
     /// A live instance.

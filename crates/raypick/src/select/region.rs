@@ -1,0 +1,451 @@
+//! Marquee and lasso selection: the [`Region`] type, its modes and
+//! settings, and the `Touching` and `Enclosed` queries (exact triangle
+//! tests against the region, culled by the top-level and model BVHs).
+
+use std::cell::Cell;
+use std::collections::BTreeSet;
+use std::fmt;
+use std::ops::ControlFlow;
+
+use glam::{DVec2, Vec2};
+use thiserror::Error;
+
+use super::polygon;
+use super::view::{clip_project, Accept, InstanceView, View};
+use crate::camera::Camera;
+use crate::query::{Backfaces, InstanceFilter};
+use crate::scene::{InstanceId, Scene};
+
+/// A closed region of an image, in pixel coordinates as
+/// [`Camera::ray_through_pixel`] takes them (`(0, 0)` the top-left corner
+/// of the top-left pixel, `y` down, pixel centres at `+0.5`): a marquee
+/// rectangle or a lasso polygon. Its boundary belongs to it. It is not
+/// clipped to the image: `Touching` and `Enclosed` test the region's
+/// frustum wherever it lies, `Visible` samples the image's pixels in it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Region {
+    /// The polygon (a rectangle's four corners), pixels.
+    points: Vec<DVec2>,
+    /// Its bounding rectangle.
+    lo: DVec2,
+    hi: DVec2,
+    /// Whether it is an axis-aligned rectangle.
+    rect: bool,
+}
+
+/// Why a region could not be made.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum RegionError {
+    /// A coordinate is NaN or infinite.
+    #[error("region coordinates must be finite")]
+    NonFinite,
+    /// A lasso with no points.
+    #[error("a lasso needs at least one point")]
+    Empty,
+}
+
+impl Region {
+    /// The rectangle with opposite corners `a` and `b` (any two; a zero
+    /// width or height gives a segment or a point, which still selects
+    /// what it touches).
+    pub fn rect(a: Vec2, b: Vec2) -> Result<Self, RegionError> {
+        if !(a.is_finite() && b.is_finite()) {
+            return Err(RegionError::NonFinite);
+        }
+        let (lo, hi) = (a.min(b).as_dvec2(), a.max(b).as_dvec2());
+        Ok(Self {
+            points: vec![lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)],
+            lo,
+            hi,
+            rect: true,
+        })
+    }
+
+    /// The closed polygon through `points` in order, back to the first:
+    /// concave and self-intersecting lassos are allowed (even-odd rule: a
+    /// part the outline winds around twice is outside).
+    pub fn lasso(points: &[Vec2]) -> Result<Self, RegionError> {
+        if points.is_empty() {
+            return Err(RegionError::Empty);
+        }
+        if !points.iter().all(|p| p.is_finite()) {
+            return Err(RegionError::NonFinite);
+        }
+        let points: Vec<DVec2> = points.iter().map(|p| p.as_dvec2()).collect();
+        let lo = points.iter().fold(DVec2::INFINITY, |a, &p| a.min(p));
+        let hi = points.iter().fold(DVec2::NEG_INFINITY, |a, &p| a.max(p));
+        Ok(Self {
+            points,
+            lo,
+            hi,
+            rect: false,
+        })
+    }
+
+    /// The bounding rectangle `(min, max)`, pixels.
+    pub fn bounds(&self) -> (Vec2, Vec2) {
+        (self.lo.as_vec2(), self.hi.as_vec2())
+    }
+
+    /// Whether pixel position `p` is in the region (boundary included).
+    pub fn contains(&self, p: Vec2) -> bool {
+        self.contains_f64(p.as_dvec2())
+    }
+
+    pub(crate) fn contains_f64(&self, p: DVec2) -> bool {
+        if self.rect {
+            p.cmpge(self.lo).all() && p.cmple(self.hi).all()
+        } else {
+            polygon::in_polygon(p, &self.points)
+        }
+    }
+
+    pub(crate) fn lo_hi(&self) -> (DVec2, DVec2) {
+        (self.lo, self.hi)
+    }
+
+    /// Whether the rectangle `lo..hi` lies inside the region.
+    pub(crate) fn holds_rect(&self, lo: DVec2, hi: DVec2) -> bool {
+        if self.rect {
+            return lo.cmpge(self.lo).all() && hi.cmple(self.hi).all();
+        }
+        let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
+        polygon::contains(&self.points, &corners)
+    }
+
+    /// Whether the clipped, projected triangle `poly` meets the region.
+    pub(crate) fn meets(&self, poly: &[DVec2]) -> bool {
+        if poly.is_empty() {
+            return false;
+        }
+        if self.rect {
+            // Quick rejection on the bounding boxes before the exact test.
+            let lo = poly.iter().fold(DVec2::INFINITY, |a, &p| a.min(p));
+            let hi = poly.iter().fold(DVec2::NEG_INFINITY, |a, &p| a.max(p));
+            if lo.cmpgt(self.hi).any() || hi.cmplt(self.lo).any() {
+                return false;
+            }
+            if lo.cmpge(self.lo).all() && hi.cmple(self.hi).all() {
+                return true;
+            }
+        }
+        polygon::overlaps(poly, &self.points)
+    }
+
+    /// Whether the clipped, projected triangle `poly` lies inside the region.
+    pub(crate) fn holds(&self, poly: &[DVec2]) -> bool {
+        if self.rect {
+            return poly
+                .iter()
+                .all(|p| p.cmpge(self.lo).all() && p.cmple(self.hi).all());
+        }
+        polygon::contains(&self.points, poly)
+    }
+}
+
+/// Which instances a region selects.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum SelectMode {
+    /// Some part of the instance's surface in front of the near plane
+    /// projects into the region (exact, per triangle: not its vertices
+    /// alone, not its box). Hidden parts count.
+    #[default]
+    Touching,
+    /// Every triangle's part in front of the near plane projects inside the
+    /// region, and some triangle has such a part (parts behind the near
+    /// plane are not seen, so they neither count nor disqualify). Hidden
+    /// parts count.
+    Enclosed,
+    /// A ray through some image pixel's centre inside the region hits the
+    /// instance first (beyond the near plane): what an ID buffer of the same
+    /// image shows there, at pixel resolution.
+    Visible,
+}
+
+impl SelectMode {
+    /// The mode's name as the command line spells it.
+    pub fn name(self) -> &'static str {
+        match self {
+            SelectMode::Touching => "touching",
+            SelectMode::Enclosed => "enclosed",
+            SelectMode::Visible => "visible",
+        }
+    }
+}
+
+/// The view depth of the near plane unless set: a millimetre in metres.
+pub const DEFAULT_NEAR: f32 = 1e-3;
+
+/// Settings of a region selection (and of snapping's occlusion rays).
+/// `Default`: [`SelectMode::Touching`], near plane at [`DEFAULT_NEAR`],
+/// both faces, every mask bit, no filter.
+#[derive(Clone, Copy)]
+pub struct SelectSettings<'a> {
+    /// How a region selects.
+    pub mode: SelectMode,
+    /// View depth of the near plane, world units in front of the eye
+    /// (perspective) or of the camera plane (orthographic): nearer geometry
+    /// is not seen. Not positive, or not finite: [`DEFAULT_NEAR`] (a
+    /// perspective image needs a near plane in front of the eye to be
+    /// bounded).
+    pub near: f32,
+    /// Backface policy of the rays of [`SelectMode::Visible`] (the other
+    /// modes are geometric and take both faces).
+    pub backfaces: Backfaces,
+    /// Instances whose mask shares no bit with this are skipped.
+    pub mask: u32,
+    /// Instances for which this returns `false` are skipped.
+    pub filter: Option<InstanceFilter<'a>>,
+}
+
+impl Default for SelectSettings<'_> {
+    fn default() -> Self {
+        Self {
+            mode: SelectMode::default(),
+            near: DEFAULT_NEAR,
+            backfaces: Backfaces::Include,
+            mask: u32::MAX,
+            filter: None,
+        }
+    }
+}
+
+impl fmt::Debug for SelectSettings<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("SelectSettings")
+            .field("mode", &self.mode)
+            .field("near", &self.near)
+            .field("backfaces", &self.backfaces)
+            .field("mask", &format_args!("{:#x}", self.mask))
+            .field("filter", &self.filter.map(|_| "Fn(InstanceId) -> bool"))
+            .finish()
+    }
+}
+
+impl<'a> SelectSettings<'a> {
+    /// With a mode.
+    pub fn with_mode(self, mode: SelectMode) -> Self {
+        Self { mode, ..self }
+    }
+    /// With a near plane.
+    pub fn with_near(self, near: f32) -> Self {
+        Self { near, ..self }
+    }
+    /// With a backface policy (for [`SelectMode::Visible`]).
+    pub fn with_backfaces(self, backfaces: Backfaces) -> Self {
+        Self { backfaces, ..self }
+    }
+    /// With a mask.
+    pub fn with_mask(self, mask: u32) -> Self {
+        Self { mask, ..self }
+    }
+    /// With an instance filter.
+    pub fn with_filter(self, filter: InstanceFilter<'a>) -> Self {
+        Self {
+            filter: Some(filter),
+            ..self
+        }
+    }
+
+    /// The near plane as the queries use it.
+    pub(crate) fn near_plane(&self) -> f64 {
+        if self.near > 0.0 && self.near.is_finite() {
+            self.near as f64
+        } else {
+            DEFAULT_NEAR as f64
+        }
+    }
+
+    pub(crate) fn view<'s>(
+        &self,
+        scene: &'s Scene,
+        camera: &Camera,
+        width: u32,
+        height: u32,
+    ) -> Option<View<'s>>
+    where
+        'a: 's,
+    {
+        let accept = Accept {
+            mask: self.mask,
+            filter: self.filter,
+        };
+        View::new(scene, camera, width, height, self.near_plane(), accept)
+    }
+}
+
+impl Scene {
+    /// The instances the region of the `width × height` image of `camera`
+    /// selects in `settings.mode`, ids ascending. The top-level BVH and
+    /// each instance's sphere and model BVH are culled by the frustum of
+    /// the region's bounding rectangle; the triangles left are clipped at
+    /// the near plane, projected in f64 and tested exactly against the
+    /// region. [`SelectMode::Visible`] casts pixel rays only where the
+    /// BVHs cannot prove a tile adds nothing (see [`crate::select`]).
+    pub fn select(
+        &self,
+        camera: &Camera,
+        width: u32,
+        height: u32,
+        region: &Region,
+        settings: &SelectSettings,
+    ) -> Vec<InstanceId> {
+        let Some(view) = settings.view(self, camera, width, height) else {
+            return Vec::new();
+        };
+        let found: BTreeSet<u32> = match settings.mode {
+            SelectMode::Touching => touching_instances(&view, region),
+            SelectMode::Enclosed => enclosed_instances(&view, region),
+            SelectMode::Visible => {
+                super::visible::visible(&view, camera, width, height, region, settings, None)
+            }
+        };
+        found.into_iter().map(InstanceId).collect()
+    }
+
+    /// The mesh triangles of `instance` the region selects in
+    /// `settings.mode`, ascending: those touching it, those inside it, or
+    /// those a pixel ray inside it hits first. Empty for an instance that
+    /// is not live or not accepted by the settings.
+    pub fn select_triangles(
+        &self,
+        camera: &Camera,
+        width: u32,
+        height: u32,
+        region: &Region,
+        instance: InstanceId,
+        settings: &SelectSettings,
+    ) -> Vec<u32> {
+        let Some(view) = settings.view(self, camera, width, height) else {
+            return Vec::new();
+        };
+        let mut out = BTreeSet::new();
+        if settings.mode == SelectMode::Visible {
+            let tris =
+                super::visible::visible(&view, camera, width, height, region, settings, Some(instance));
+            return tris.into_iter().collect();
+        }
+        let (lo, hi) = region.lo_hi();
+        let _ = view.for_each_instance(lo, hi, |inst| {
+            if inst.index != instance.0 {
+                return ControlFlow::Continue(());
+            }
+            let planes = view.planes(&inst, lo, hi);
+            let keep = |b: &crate::bounds::Aabb| match settings.mode {
+                SelectMode::Touching => planes.may_meet_box(b),
+                _ => true,
+            };
+            let _ = view.for_each_triangle(&inst, keep, |t| {
+                let (poly, n) = clip_project(view.triangle(&inst, t).map(|p| inst.rows.local_corner(p)), view.near);
+                let selected = match settings.mode {
+                    SelectMode::Touching => region.meets(&poly[..n]),
+                    _ => n > 0 && region.holds(&poly[..n]),
+                };
+                if selected {
+                    out.insert(t);
+                }
+                ControlFlow::Continue(())
+            });
+            ControlFlow::Break(())
+        });
+        out.into_iter().collect()
+    }
+}
+
+/// Whether some triangle of `inst` whose key `skip` does not exclude
+/// touches `region`, with `lo..hi` the rectangle whose frustum culls the
+/// BVH (the region's bounds, or a tile's).
+pub(crate) fn instance_touches(
+    view: &View,
+    inst: &InstanceView,
+    region: &Region,
+    lo: DVec2,
+    hi: DVec2,
+    skip: impl Fn(u32) -> bool,
+) -> Option<u32> {
+    let planes = view.planes(inst, lo, hi);
+    let mut hit = None;
+    let _ = view.for_each_triangle(
+        inst,
+        |b| planes.may_meet_box(b),
+        |t| {
+            if skip(t) {
+                return ControlFlow::Continue(());
+            }
+            let corners = view.triangle(inst, t).map(|p| inst.rows.local_corner(p));
+            let (poly, n) = clip_project(corners, view.near);
+            if region.meets(&poly[..n]) {
+                hit = Some(t);
+                return ControlFlow::Break(());
+            }
+            ControlFlow::Continue(())
+        },
+    );
+    hit
+}
+
+fn touching_instances(view: &View, region: &Region) -> BTreeSet<u32> {
+    let (lo, hi) = region.lo_hi();
+    let mut found = BTreeSet::new();
+    let _ = view.for_each_instance(lo, hi, |inst| {
+        let model = &view.scene.models[inst.instance.model.0 as usize];
+        let nonempty = !model.mesh().triangles().is_empty();
+        let inside = nonempty
+            && view.box_inside(&inst, &model.aabb(), |a, b| region.holds_rect(a, b));
+        if inside || instance_touches(view, &inst, region, lo, hi, |_| false).is_some() {
+            found.insert(inst.index);
+        }
+        ControlFlow::Continue(())
+    });
+    found
+}
+
+fn enclosed_instances(view: &View, region: &Region) -> BTreeSet<u32> {
+    let (lo, hi) = region.lo_hi();
+    let mut found = BTreeSet::new();
+    let _ = view.for_each_instance(lo, hi, |inst| {
+        let model = &view.scene.models[inst.instance.model.0 as usize];
+        if model.mesh().triangles().is_empty() {
+            return ControlFlow::Continue(());
+        }
+        let holds_rect = |a, b| region.holds_rect(a, b);
+        if view.box_inside(&inst, &model.aabb(), holds_rect) {
+            found.insert(inst.index);
+            return ControlFlow::Continue(());
+        }
+        // Boxes wholly inside hold only triangles inside, all in front.
+        let seen = Cell::new(false);
+        let mut escaped = false;
+        let _ = view.for_each_triangle(
+            &inst,
+            |b| {
+                if view.box_inside(&inst, b, holds_rect) {
+                    seen.set(true);
+                    false
+                } else {
+                    true
+                }
+            },
+            |t| {
+                let corners = view.triangle(&inst, t).map(|p| inst.rows.local_corner(p));
+                let (poly, n) = clip_project(corners, view.near);
+                if n == 0 {
+                    return ControlFlow::Continue(());
+                }
+                seen.set(true);
+                if region.holds(&poly[..n]) {
+                    ControlFlow::Continue(())
+                } else {
+                    escaped = true;
+                    ControlFlow::Break(())
+                }
+            },
+        );
+        if seen.get() && !escaped {
+            found.insert(inst.index);
+        }
+        ControlFlow::Continue(())
+    });
+    found
+}

@@ -1,0 +1,295 @@
+//! Snapping and tolerance picking: the vertex, edge or face nearest the
+//! cursor within a radius in pixels, visible by default.
+
+use std::ops::ControlFlow;
+
+use glam::{DVec2, DVec3, Vec3, Vec3A};
+
+use super::polygon;
+use super::region::SelectSettings;
+use super::view::{clip_project, clip_segment, View};
+use crate::camera::Camera;
+use crate::query::{Ray, RayCastSettings};
+use crate::scene::{InstanceId, Scene};
+
+/// What to snap to.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Snap {
+    /// A mesh vertex: its projection nearest the cursor.
+    #[default]
+    Vertex,
+    /// A triangle edge: the nearest point of its projection (clipped at the
+    /// near plane).
+    Edge,
+    /// A triangle: 0 pixels under the cursor, else the nearest point of its
+    /// projection.
+    Face,
+}
+
+/// Whether a feature hidden behind other geometry may be returned.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Occlusion {
+    /// Only features the camera sees: the ray from the camera to the
+    /// feature's point meets nothing before it (what snapping in a
+    /// modelling tool wants).
+    #[default]
+    Visible,
+    /// Through everything.
+    Through,
+}
+
+/// The feature a snap found, in the mesh's own indices.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Feature {
+    /// Vertex index.
+    Vertex(u32),
+    /// The two vertex indices of the edge, smaller first.
+    Edge([u32; 2]),
+    /// Triangle index.
+    Face(u32),
+}
+
+/// A snap: the instance, the feature, the exact world point and its
+/// distance from the cursor in pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SnapHit {
+    /// The instance.
+    pub instance: InstanceId,
+    /// The vertex, edge or face.
+    pub feature: Feature,
+    /// World-space point: the vertex; on an edge, its point closest to the
+    /// cursor's ray; on a face, the point under the cursor, or under the
+    /// nearest point of its projection. Computed in f64 from the model-space
+    /// vertices.
+    pub point: Vec3,
+    /// Distance in pixels from the cursor to the feature's projection.
+    pub pixel_distance: f32,
+}
+
+/// Settings of a snap. `Default`: vertices, 8 pixels, visible only, and
+/// [`SelectSettings::default`]'s near plane, mask and filter.
+#[derive(Clone, Copy, Debug)]
+pub struct SnapSettings<'a> {
+    /// What to snap to.
+    pub to: Snap,
+    /// Largest distance from the cursor, pixels (inclusive).
+    pub radius: f32,
+    /// Visible features only, or through everything.
+    pub occlusion: Occlusion,
+    /// Near plane, mask and filter (the mode is not used).
+    pub select: SelectSettings<'a>,
+}
+
+impl Default for SnapSettings<'_> {
+    fn default() -> Self {
+        Self {
+            to: Snap::Vertex,
+            radius: 8.0,
+            occlusion: Occlusion::Visible,
+            select: SelectSettings::default(),
+        }
+    }
+}
+
+impl<'a> SnapSettings<'a> {
+    /// With a feature kind.
+    pub fn with_to(self, to: Snap) -> Self {
+        Self { to, ..self }
+    }
+    /// With a radius in pixels.
+    pub fn with_radius(self, radius: f32) -> Self {
+        Self { radius, ..self }
+    }
+    /// With an occlusion policy.
+    pub fn with_occlusion(self, occlusion: Occlusion) -> Self {
+        Self { occlusion, ..self }
+    }
+    /// With the near plane, mask and filter of `select`.
+    pub fn with_select(self, select: SelectSettings<'a>) -> Self {
+        Self { select, ..self }
+    }
+}
+
+/// A feature within the radius, before the occlusion test.
+#[derive(Clone, Copy, Debug)]
+struct Candidate {
+    distance: f64,
+    instance: u32,
+    feature: Feature,
+    /// Face: the nearest pixel of its projection; else unused.
+    pixel: DVec2,
+}
+
+/// How much nearer than the feature's own `t` an occluder must be, as a
+/// fraction of that `t`: the occlusion ray ends on the feature's own
+/// surface (and the triangles sharing the vertex or edge), rounded to f32.
+const OCCLUSION_SLACK: f64 = 1e-4;
+
+impl Scene {
+    /// The feature nearest pixel position `(x, y)` of the `width × height`
+    /// image of `camera` (pixel centres at `+0.5`, `y` down) within
+    /// `settings.radius` pixels: ties by instance id, then feature. The
+    /// BVHs are searched with the frustum of the square of that radius
+    /// around the cursor (the top level, instance spheres, model boxes);
+    /// only the triangles left are projected. With [`Occlusion::Visible`]
+    /// the candidates are tried nearest first until one is seen by the
+    /// camera. `None` when nothing qualifies or the input is not finite.
+    #[allow(clippy::too_many_arguments)]
+    pub fn snap(
+        &self,
+        camera: &Camera,
+        x: f32,
+        y: f32,
+        width: u32,
+        height: u32,
+        settings: &SnapSettings,
+    ) -> Option<SnapHit> {
+        let radius = settings.radius as f64;
+        let cursor = DVec2::new(x as f64, y as f64);
+        if !(radius >= 0.0 && radius.is_finite() && cursor.is_finite()) {
+            return None;
+        }
+        let view = settings.select.view(self, camera, width, height)?;
+        let (lo, hi) = (cursor - radius, cursor + radius);
+        let mut found: Vec<Candidate> = Vec::new();
+        let _ = view.for_each_instance(lo, hi, |inst| {
+            let planes = view.planes(&inst, lo, hi);
+            let mesh = self.models[inst.instance.model.0 as usize].mesh();
+            let _ = view.for_each_triangle(
+                &inst,
+                |b| planes.may_meet_box(b),
+                |t| {
+                    let tri = mesh.triangles()[t as usize];
+                    let corners = view.triangle(&inst, t).map(|p| inst.rows.local_corner(p));
+                    let mut offer = |distance: f64, feature: Feature, pixel: DVec2| {
+                        if distance <= radius {
+                            found.push(Candidate {
+                                distance,
+                                instance: inst.index,
+                                feature,
+                                pixel,
+                            });
+                        }
+                    };
+                    match settings.to {
+                        Snap::Vertex => {
+                            for (c, &v) in corners.iter().zip(&tri) {
+                                if c.forward >= view.near && c.h.z > 0.0 {
+                                    offer(c.pixel.distance(cursor), Feature::Vertex(v), c.pixel);
+                                }
+                            }
+                        }
+                        Snap::Edge => {
+                            for i in 0..3 {
+                                let j = (i + 1) % 3;
+                                let Some([(a, _), (b, _)]) =
+                                    clip_segment(&corners[i], &corners[j], view.near)
+                                else {
+                                    continue;
+                                };
+                                let q = polygon::closest_on_segment(cursor, a, b);
+                                let e = [tri[i].min(tri[j]), tri[i].max(tri[j])];
+                                offer(q.distance(cursor), Feature::Edge(e), q);
+                            }
+                        }
+                        Snap::Face => {
+                            let (poly, n) = clip_project(corners, view.near);
+                            if n > 0 {
+                                let q = polygon::closest_in_convex(cursor, &poly[..n]);
+                                offer(q.distance(cursor), Feature::Face(t), q);
+                            }
+                        }
+                    }
+                    ControlFlow::Continue(())
+                },
+            );
+            ControlFlow::Continue(())
+        });
+        found.sort_by(|a, b| {
+            a.distance
+                .total_cmp(&b.distance)
+                .then((a.instance, a.feature).cmp(&(b.instance, b.feature)))
+        });
+        found.dedup_by_key(|c| (c.instance, c.feature));
+        let cursor_ray = view.screen.world_ray(cursor.x, cursor.y)?;
+        found.into_iter().find_map(|c| {
+            let point = self.feature_point(&view, &c, &cursor_ray)?;
+            let seen = settings.occlusion == Occlusion::Through || self.sees(&view, point, settings);
+            seen.then(|| SnapHit {
+                instance: InstanceId(c.instance),
+                feature: c.feature,
+                point: point.as_vec3(),
+                pixel_distance: c.distance as f32,
+            })
+        })
+    }
+
+    /// The world point of a candidate (see [`SnapHit::point`]).
+    fn feature_point(&self, view: &View, c: &Candidate, cursor: &Ray) -> Option<DVec3> {
+        let inst = self.instance(InstanceId(c.instance))?;
+        let mesh = self.models[inst.model.0 as usize].mesh();
+        let world = |v: u32| View::world_point(inst, mesh.positions()[v as usize]);
+        let (o, d) = (cursor.origin.as_dvec3(), cursor.direction.as_dvec3());
+        match c.feature {
+            Feature::Vertex(v) => Some(world(v)),
+            Feature::Edge([a, b]) => Some(closest_on_segment_to_line(world(a), world(b), o, d)),
+            Feature::Face(t) => {
+                let [a, b, cc] = mesh.triangles()[t as usize].map(world);
+                let ray = view.screen.world_ray(c.pixel.x, c.pixel.y)?;
+                let (o, d) = (ray.origin.as_dvec3(), ray.direction.as_dvec3());
+                let n = (b - a).cross(cc - a);
+                let denom = n.dot(d);
+                if denom == 0.0 {
+                    // Seen edge-on: the nearest corner stands for it.
+                    return [a, b, cc]
+                        .into_iter()
+                        .min_by(|p, q| p.distance(o).total_cmp(&q.distance(o)));
+                }
+                Some(o + d * (n.dot(a - o) / denom))
+            }
+        }
+        .filter(|p| p.is_finite())
+    }
+
+    /// Whether the camera sees world point `p`: the ray from the camera
+    /// through it meets nothing nearer than `p` beyond the near plane.
+    fn sees(&self, view: &View, p: DVec3, settings: &SnapSettings) -> bool {
+        let c = view.screen.world_rows().corner(p);
+        let Some(ray) = view.screen.world_ray(c.pixel.x, c.pixel.y) else {
+            return false;
+        };
+        let (o, d) = (Vec3A::from(ray.origin), Vec3A::from(ray.direction));
+        let Some(t_min) = view.near_t(o, d) else {
+            return false;
+        };
+        let t = (p - ray.origin.as_dvec3()).dot(ray.direction.as_dvec3());
+        let t_max = t * (1.0 - OCCLUSION_SLACK);
+        if t_max <= t_min as f64 {
+            return true;
+        }
+        let rays = RayCastSettings {
+            t_min,
+            t_max: t_max as f32,
+            mask: settings.select.mask,
+            filter: settings.select.filter,
+            ..RayCastSettings::default()
+        };
+        !self.intersects(&ray, &rays)
+    }
+}
+
+/// The point of segment `ab` closest to the line `o + s·d` (f64).
+fn closest_on_segment_to_line(a: DVec3, b: DVec3, o: DVec3, d: DVec3) -> DVec3 {
+    let u = b - a;
+    let w = a - o;
+    let (uu, ud, dd) = (u.dot(u), u.dot(d), d.dot(d));
+    let (uw, dw) = (u.dot(w), d.dot(w));
+    let denom = uu * dd - ud * ud;
+    let s = if denom > 0.0 && uu > 0.0 {
+        ((ud * dw - dd * uw) / denom).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    a + u * s
+}

@@ -1,0 +1,268 @@
+//! A pixel-space region seen through a camera: the half-spaces of its
+//! bounding rectangle and of the near plane, in world space for the
+//! top-level boxes and instance spheres and in each instance's model space
+//! for its BVH boxes, and the exact clip-and-project of one triangle.
+
+use std::ops::ControlFlow;
+
+use glam::{DVec2, DVec3, DVec4, Vec3, Vec3A};
+
+use crate::bounds::Aabb;
+use crate::camera::Camera;
+use crate::idbuffer::{Corner, Rows, Screen};
+use crate::query::InstanceFilter;
+use crate::scene::{Instance, InstanceId, Scene};
+
+/// The bounding rectangle `lo..hi` (pixels, closed) of a region as five
+/// half-spaces `n·p + d ≥ 0` in one space: `x ≥ lo.x`, `x ≤ hi.x`,
+/// `y ≥ lo.y`, `y ≤ hi.y` and view depth `≥ near`. Their intersection is
+/// the rectangle's frustum (a box for orthographic cameras) in front of the
+/// near plane.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Planes([DVec4; 5]);
+
+impl Planes {
+    fn new(rows: &Rows, lo: DVec2, hi: DVec2, near: f64) -> Self {
+        Self([
+            rows.pixel_plane(1.0, 0.0, -lo.x),
+            rows.pixel_plane(-1.0, 0.0, hi.x),
+            rows.pixel_plane(0.0, 1.0, -lo.y),
+            rows.pixel_plane(0.0, -1.0, hi.y),
+            rows.forward_plane() - DVec4::W * near,
+        ])
+    }
+
+    /// Whether the box may meet the frustum: it is not wholly outside any
+    /// one half-space (the usual conservative box–frustum test). The box's
+    /// largest value of each plane, `n·c + |n|·h`, is rounded a few times;
+    /// a relative margin of 2⁻³⁰ keeps a box touching a plane.
+    pub fn may_meet_box(&self, b: &Aabb) -> bool {
+        if !b.is_valid() {
+            return false;
+        }
+        let c = ((b.min + b.max) * 0.5).as_dvec3();
+        let h = ((b.max - b.min) * 0.5).as_dvec3();
+        self.0.iter().all(|p| {
+            let n = p.truncate();
+            let top = n.dot(c) + n.abs().dot(h) + p.w;
+            let scale = n.abs().dot(c.abs() + h) + p.w.abs();
+            top >= -scale * MARGIN
+        })
+    }
+
+    /// Whether the sphere may meet the frustum (the same test for a sphere:
+    /// its centre's plane value against its radius times `|n|`).
+    pub fn may_meet_sphere(&self, centre: Vec3, radius: f32) -> bool {
+        let c = centre.as_dvec3();
+        self.0.iter().all(|p| {
+            let n = p.truncate();
+            let top = n.dot(c) + n.length() * radius as f64 + p.w;
+            let scale = n.abs().dot(c.abs()) + p.w.abs() + n.length() * radius as f64;
+            top >= -scale * MARGIN
+        })
+    }
+}
+
+/// Relative margin of the conservative plane tests (see
+/// [`Planes::may_meet_box`]).
+const MARGIN: f64 = 1.0 / (1u64 << 30) as f64;
+
+/// What a region query accepts, from its settings.
+#[derive(Clone, Copy)]
+pub(crate) struct Accept<'a> {
+    pub mask: u32,
+    pub filter: Option<InstanceFilter<'a>>,
+}
+
+impl Accept<'_> {
+    pub fn accepts(&self, id: InstanceId, mask: u32) -> bool {
+        mask & self.mask != 0 && self.filter.is_none_or(|f| f(id))
+    }
+}
+
+/// A camera's image of a scene, for region queries.
+pub(crate) struct View<'a> {
+    pub scene: &'a Scene,
+    pub screen: Screen,
+    /// View depth of the near plane (> 0).
+    pub near: f64,
+    pub accept: Accept<'a>,
+}
+
+/// One instance as a region query walks it.
+pub(crate) struct InstanceView<'a> {
+    pub index: u32,
+    pub instance: &'a Instance,
+    /// The rows of its model-space points.
+    pub rows: Rows,
+}
+
+impl<'a> View<'a> {
+    /// `None` for a camera that maps to no image.
+    pub fn new(
+        scene: &'a Scene,
+        camera: &Camera,
+        width: u32,
+        height: u32,
+        near: f64,
+        accept: Accept<'a>,
+    ) -> Option<Self> {
+        Some(Self {
+            scene,
+            screen: Screen::new(camera, width, height)?,
+            near,
+            accept,
+        })
+    }
+
+    /// Visits every accepted live instance whose top-level boxes and world
+    /// sphere may meet the frustum of the pixel rectangle `lo..hi`; `visit`
+    /// may break.
+    pub fn for_each_instance(
+        &self,
+        lo: DVec2,
+        hi: DVec2,
+        mut visit: impl FnMut(InstanceView<'a>) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let scene = self.scene;
+        let planes = Planes::new(&self.screen.world_rows(), lo, hi, self.near);
+        let top = scene.top_level();
+        top.wide.for_each_leaf_where(
+            |b| planes.may_meet_box(b),
+            |first, count| {
+                for &index in top.members(first, count) {
+                    let Some(inst) = &scene.instances[index as usize] else {
+                        continue;
+                    };
+                    if !self.accept.accepts(InstanceId(index), inst.mask)
+                        || !planes.may_meet_sphere(inst.world_sphere.center, inst.world_sphere.radius)
+                    {
+                        continue;
+                    }
+                    visit(InstanceView {
+                        index,
+                        instance: inst,
+                        rows: self.screen.rows_for(inst),
+                    })?;
+                }
+                ControlFlow::Continue(())
+            },
+        )
+    }
+
+    /// The half-spaces of the rectangle `lo..hi` for an instance's
+    /// model-space points.
+    pub fn planes(&self, inst: &InstanceView, lo: DVec2, hi: DVec2) -> Planes {
+        Planes::new(&inst.rows, lo, hi, self.near)
+    }
+
+    /// Whether everything in the model-space box `b` of `inst` is in front
+    /// of the near plane and projects inside the rectangle `lo..hi`, and so
+    /// inside any region `inside` accepts the rectangle of its projected
+    /// corners for.
+    pub fn box_inside(
+        &self,
+        inst: &InstanceView,
+        b: &Aabb,
+        inside: impl Fn(DVec2, DVec2) -> bool,
+    ) -> bool {
+        if !b.is_valid() {
+            return false;
+        }
+        let (mut lo, mut hi) = (DVec2::INFINITY, DVec2::NEG_INFINITY);
+        for k in 0..8 {
+            let pick = |bit: usize, l: f32, h: f32| if k & bit == 0 { l } else { h };
+            let c = inst.rows.local_corner(Vec3::new(
+                pick(1, b.min.x, b.max.x),
+                pick(2, b.min.y, b.max.y),
+                pick(4, b.min.z, b.max.z),
+            ));
+            if !(c.forward >= self.near && c.h.z > 0.0) {
+                return false;
+            }
+            lo = lo.min(c.pixel);
+            hi = hi.max(c.pixel);
+        }
+        inside(lo, hi)
+    }
+
+    /// The model-space corners of mesh triangle `t` of `inst`.
+    pub fn triangle(&self, inst: &InstanceView, t: u32) -> [Vec3; 3] {
+        let model = &self.scene.models[inst.instance.model.0 as usize];
+        model.mesh().triangle_positions(t as usize)
+    }
+
+    /// Visits the mesh triangles of `inst` in the BVH leaves whose boxes
+    /// `keep` accepts (a triangle split across leaves may come twice).
+    pub fn for_each_triangle(
+        &self,
+        inst: &InstanceView,
+        keep: impl FnMut(&Aabb) -> bool,
+        visit: impl FnMut(u32) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let model = &self.scene.models[inst.instance.model.0 as usize];
+        model.for_each_triangle_where(keep, visit)
+    }
+
+    /// The world-space point of a model-space point of `inst`, in f64.
+    pub fn world_point(inst: &Instance, p: Vec3) -> DVec3 {
+        let a = inst.world_from_local;
+        a.matrix3.as_dmat3() * p.as_dvec3() + DVec3::from(Vec3::from(a.translation))
+    }
+
+    /// The ray parameter of the near plane along a world ray of this
+    /// camera: `t_min` of a pixel ray, so that rays and region tests clip
+    /// at the same view depth. `None` for a ray that never reaches it.
+    pub fn near_t(&self, origin: Vec3A, direction: Vec3A) -> Option<f32> {
+        let f = self.screen.world_rows().forward_plane();
+        let rate = f.truncate().dot(direction.as_dvec3());
+        if !(rate > 0.0) {
+            return None;
+        }
+        let t = (self.near - f.truncate().dot(origin.as_dvec3()) - f.w) / rate;
+        Some(t.max(0.0) as f32)
+    }
+}
+
+/// The part of a triangle (its three [`Corner`]s) in front of the near
+/// plane, projected to pixels: up to four vertices of a convex polygon
+/// (none when it lies wholly behind). Clipped in homogeneous pixel
+/// coordinates (Sutherland–Hodgman against view depth `≥ near`), where
+/// the clip is linear, then divided.
+pub(crate) fn clip_project(c: [Corner; 3], near: f64) -> ([DVec2; 4], usize) {
+    let mut out = [DVec2::ZERO; 4];
+    let mut n = 0;
+    for i in 0..3 {
+        let (a, b) = (&c[i], &c[(i + 1) % 3]);
+        let (ain, bin) = (a.forward >= near, b.forward >= near);
+        if ain && a.h.z > 0.0 {
+            out[n] = a.pixel;
+            n += 1;
+        }
+        if ain != bin {
+            let s = (near - a.forward) / (b.forward - a.forward);
+            let h = a.h + (b.h - a.h) * s;
+            if h.z > 0.0 {
+                out[n] = DVec2::new(h.x / h.z, h.y / h.z);
+                n += 1;
+            }
+        }
+    }
+    (out, n)
+}
+
+/// The part of the segment between two [`Corner`]s in front of the near
+/// plane, projected to pixels, with the segment parameters of its ends.
+pub(crate) fn clip_segment(a: &Corner, b: &Corner, near: f64) -> Option<[(DVec2, f64); 2]> {
+    let at = |s: f64| {
+        let h = a.h + (b.h - a.h) * s;
+        (h.z > 0.0).then(|| (DVec2::new(h.x / h.z, h.y / h.z), s))
+    };
+    let cross = |s: f64| (near - a.forward) / (b.forward - a.forward) * s;
+    match (a.forward >= near, b.forward >= near) {
+        (true, true) => Some([at(0.0)?, at(1.0)?]),
+        (true, false) => Some([at(0.0)?, at(cross(1.0))?]),
+        (false, true) => Some([at(cross(1.0))?, at(1.0)?]),
+        (false, false) => None,
+    }
+}
