@@ -15,6 +15,8 @@ mod pick;
 mod render;
 mod report;
 mod scene_cmd;
+mod select_cmd;
+mod snap_cmd;
 mod tangents;
 
 use std::io::Write;
@@ -55,6 +57,10 @@ enum Command {
     /// Ray-cast a picture of the scene (Lambert, fixed light) to a PNG; --figure4 draws the
     /// teapot bump-mapped through every tangent method.
     Render(render::RenderArgs),
+    /// Select the instances a marquee rectangle or lasso touches, encloses or shows.
+    Select(select_cmd::SelectArgs),
+    /// Snap a pixel to the nearest visible (or --through any) vertex, edge or face.
+    Snap(snap_cmd::SnapArgs),
 }
 
 /// `raypick accuracy` arguments (both experiments).
@@ -115,6 +121,8 @@ fn main() -> ExitCode {
         Command::Accuracy(a) => accuracy_cmd::run(&a, &mut out),
         Command::Render(a) => render::run(&a, &mut out),
         Command::Idbuffer(a) => idbuffer_cmd::run(&a, &mut out),
+        Command::Select(a) => select_cmd::run(&a, &mut out),
+        Command::Snap(a) => snap_cmd::run(&a, &mut out),
     };
     let result = result.and_then(|()| out.flush().map_err(io_error));
     match result {

@@ -82,6 +82,11 @@ pub struct PickArgs {
     /// instance and triangle only (no t, u, v, point, uv or frame).
     #[arg(long, requires = "method")]
     no_barycentrics: bool,
+    /// The K-th (0-based, wrapping) distinct instance under the pixel in
+    /// click-cycling order (nearest hit first, equal t by id) instead of the
+    /// nearest (--method ray).
+    #[arg(long, value_name = "K")]
+    cycle: Option<usize>,
     /// One JSON line, the same object as a line of `cast --json`.
     #[arg(long)]
     json: bool,
@@ -97,9 +102,18 @@ pub fn run(args: &PickArgs, out: &mut impl Write) -> Result<(), String> {
     let (hit, line) = match args.method {
         MethodArg::Ray => {
             let settings = RayCastSettings::default().with_kernel(args.kernel.into());
-            let hit = scene.cast_ray(&ray, &settings);
+            let hit = match args.cycle {
+                None => scene.cast_ray(&ray, &settings),
+                Some(k) => {
+                    let hits = raypick::select::distinct_hits(&scene, &ray, &settings);
+                    (!hits.is_empty()).then(|| hits[k % hits.len()])
+                }
+            };
             let line = HitLine::new(0, hit.as_ref(), &scene);
             (hit, line)
+        }
+        MethodArg::IdBuffer if args.cycle.is_some() => {
+            return Err("--cycle needs --method ray".into());
         }
         MethodArg::IdBuffer => {
             let settings = IdBufferSettings::default().with_barycentrics(!args.no_barycentrics);
