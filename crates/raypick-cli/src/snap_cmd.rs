@@ -57,7 +57,10 @@ pub struct SnapArgs {
 /// Runs `snap`.
 pub fn run(args: &SnapArgs, out: &mut impl Write) -> Result<(), String> {
     if !(args.radius >= 0.0 && args.radius.is_finite()) {
-        return Err(format!("--radius must be a finite number ≥ 0, got {}", args.radius));
+        return Err(format!(
+            "--radius must be a finite number ≥ 0, got {}",
+            args.radius
+        ));
     }
     let scene = args.scene.load()?;
     let camera = args.camera.camera(&scene)?;

@@ -7,46 +7,98 @@ use std::process::{Command, Output};
 
 use glam::{Vec2, Vec3};
 use raypick::select::{Feature, SnapSettings};
-use raypick::{default_scene, Camera, Projection, RayCastSettings, Region, SelectMode, SelectSettings};
+use raypick::{
+    default_scene, Camera, Projection, RayCastSettings, Region, SelectMode, SelectSettings,
+};
 
 fn raypick(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_raypick")).args(args).output().expect("runs")
+    Command::new(env!("CARGO_BIN_EXE_raypick"))
+        .args(args)
+        .output()
+        .expect("runs")
 }
 
 fn json(out: &Output) -> serde_json::Value {
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(text.lines().count(), 1, "one line: {text}");
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"))
 }
 
-const CAMERA: [&str; 6] = ["--eye", "10,1,0.5", "--target", "0,0.6,0", "--size", "640,480"];
+const CAMERA: [&str; 6] = [
+    "--eye", "10,1,0.5", "--target", "0,0.6,0", "--size", "640,480",
+];
 
 fn camera() -> Camera {
     // The command's --fov default: 45 degrees.
-    Camera::look_at(Vec3::new(10.0, 1.0, 0.5), Vec3::new(0.0, 0.6, 0.0), Vec3::Y,
-        Projection::Perspective { fov_y: 45f32.to_radians() }).unwrap()
+    Camera::look_at(
+        Vec3::new(10.0, 1.0, 0.5),
+        Vec3::new(0.0, 0.6, 0.0),
+        Vec3::Y,
+        Projection::Perspective {
+            fov_y: 45f32.to_radians(),
+        },
+    )
+    .unwrap()
 }
 
 #[test]
 fn select_prints_the_mode_and_the_ids_the_library_selects() {
     let scene = default_scene();
     let cases: [(&str, &str, Region); 2] = [
-        ("--rect", "200,150,440,330", Region::rect(Vec2::new(200.0, 150.0), Vec2::new(440.0, 330.0)).unwrap()),
-        ("--lasso", "100,100;540,100;320,240;540,380;100,380",
-            Region::lasso(&[Vec2::new(100.0, 100.0), Vec2::new(540.0, 100.0), Vec2::new(320.0, 240.0),
-                Vec2::new(540.0, 380.0), Vec2::new(100.0, 380.0)]).unwrap()),
+        (
+            "--rect",
+            "200,150,440,330",
+            Region::rect(Vec2::new(200.0, 150.0), Vec2::new(440.0, 330.0)).unwrap(),
+        ),
+        (
+            "--lasso",
+            "100,100;540,100;320,240;540,380;100,380",
+            Region::lasso(&[
+                Vec2::new(100.0, 100.0),
+                Vec2::new(540.0, 100.0),
+                Vec2::new(320.0, 240.0),
+                Vec2::new(540.0, 380.0),
+                Vec2::new(100.0, 380.0),
+            ])
+            .unwrap(),
+        ),
     ];
     for (flag, value, region) in &cases {
-        for mode in [SelectMode::Touching, SelectMode::Enclosed, SelectMode::Visible] {
-            let v = json(&raypick(&[&["select", flag, value, "--mode", mode.name(), "--json"][..], &CAMERA].concat()));
+        for mode in [
+            SelectMode::Touching,
+            SelectMode::Enclosed,
+            SelectMode::Visible,
+        ] {
+            let v = json(&raypick(
+                &[
+                    &["select", flag, value, "--mode", mode.name(), "--json"][..],
+                    &CAMERA,
+                ]
+                .concat(),
+            ));
             let want: Vec<u32> = scene
-                .select(&camera(), 640, 480, region, &SelectSettings::default().with_mode(mode))
+                .select(
+                    &camera(),
+                    640,
+                    480,
+                    region,
+                    &SelectSettings::default().with_mode(mode),
+                )
                 .iter()
                 .map(|i| i.0)
                 .collect();
             assert_eq!(v["mode"], mode.name());
-            assert_eq!(v["instances"], serde_json::json!(want), "{flag} {}", mode.name());
+            assert_eq!(
+                v["instances"],
+                serde_json::json!(want),
+                "{flag} {}",
+                mode.name()
+            );
         }
     }
 }
@@ -63,10 +115,19 @@ fn pick_cycle_k_is_the_kth_distinct_instance_along_the_ray() {
         }
     }
     order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    assert!(order.len() >= 2, "the camera looks along the row of teapots");
+    assert!(
+        order.len() >= 2,
+        "the camera looks along the row of teapots"
+    );
     for k in 0..order.len() + 1 {
         let k_text = k.to_string();
-        let v = json(&raypick(&[&["pick", "--pixel", "320,240", "--cycle", &k_text, "--json"][..], &CAMERA].concat()));
+        let v = json(&raypick(
+            &[
+                &["pick", "--pixel", "320,240", "--cycle", &k_text, "--json"][..],
+                &CAMERA,
+            ]
+            .concat(),
+        ));
         assert_eq!(v["instance"], order[k % order.len()].1, "k = {k}");
         assert_eq!(v["hit"], true);
     }
@@ -76,14 +137,24 @@ fn pick_cycle_k_is_the_kth_distinct_instance_along_the_ray() {
 fn snap_prints_the_feature_the_library_finds_or_no_hit() {
     let scene = default_scene();
     for (to, key) in [("vertex", "vertex"), ("edge", "edge"), ("face", "triangle")] {
-        let v = json(&raypick(&[&["snap", "--pixel", "330,250", "--radius", "12", "--to", to, "--json"][..], &CAMERA].concat()));
+        let v = json(&raypick(
+            &[
+                &[
+                    "snap", "--pixel", "330,250", "--radius", "12", "--to", to, "--json",
+                ][..],
+                &CAMERA,
+            ]
+            .concat(),
+        ));
         let snap = raypick::select::Snap::Vertex;
         let s = SnapSettings::default().with_radius(12.0).with_to(match to {
             "vertex" => snap,
             "edge" => raypick::select::Snap::Edge,
             _ => raypick::select::Snap::Face,
         });
-        let want = scene.snap(&camera(), 330.0, 250.0, 640, 480, &s).expect("a feature near the centre");
+        let want = scene
+            .snap(&camera(), 330.0, 250.0, 640, 480, &s)
+            .expect("a feature near the centre");
         assert_eq!(v["hit"], true);
         assert_eq!(v["kind"], to);
         assert_eq!(v["instance"], want.instance.0);
@@ -95,7 +166,13 @@ fn snap_prints_the_feature_the_library_finds_or_no_hit() {
         assert_eq!(v["point"].as_array().unwrap().len(), 3);
         assert!(v["pixel_distance"].as_f64().unwrap() <= 12.0);
     }
-    let none = json(&raypick(&[&["snap", "--pixel", "2,2", "--radius", "1", "--json"][..], &CAMERA].concat()));
+    let none = json(&raypick(
+        &[
+            &["snap", "--pixel", "2,2", "--radius", "1", "--json"][..],
+            &CAMERA,
+        ]
+        .concat(),
+    ));
     assert_eq!(none, serde_json::json!({ "hit": false }));
 }
 
@@ -109,7 +186,15 @@ fn bad_regions_and_radii_give_one_line_and_a_non_zero_exit() {
         &["select", "--rect", "0,0,1,1", "--lasso", "1,1"],
         &["snap", "--pixel", "1,1", "--radius", "nan"],
         &["snap", "--pixel", "1,1", "--radius", "-3"],
-        &["pick", "--pixel", "1,1", "--cycle", "0", "--method", "id-buffer"],
+        &[
+            "pick",
+            "--pixel",
+            "1,1",
+            "--cycle",
+            "0",
+            "--method",
+            "id-buffer",
+        ],
     ] {
         let out = raypick(args);
         assert!(!out.status.success(), "{args:?}");

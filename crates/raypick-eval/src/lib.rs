@@ -19,6 +19,7 @@ pub mod meshes;
 pub mod models;
 pub mod oracle;
 pub mod rng;
+pub mod select_oracle;
 pub mod surfaces;
 pub mod tangent_accuracy;
 pub mod tangent_experiment;

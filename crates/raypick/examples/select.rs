@@ -28,8 +28,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let settings = RayCastSettings::default();
     for click in 0..4 {
         let jitter = click as f32 * 0.5; // a hand is never quite still
-        match cycle.click(&scene, &camera, 400.0 + jitter, 300.0, width, height, &settings) {
-            Some(hit) => println!("click {click}: instance {} at t = {:.3}", hit.instance.0, hit.t),
+        match cycle.click(
+            &scene,
+            &camera,
+            400.0 + jitter,
+            300.0,
+            width,
+            height,
+            &settings,
+        ) {
+            Some(hit) => println!(
+                "click {click}: instance {} at t = {:.3}",
+                hit.instance.0, hit.t
+            ),
             None => println!("click {click}: nothing"),
         }
     }
@@ -45,7 +56,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Vec2::new(250.0, 450.0),
     ])?;
     for (name, region) in [("marquee", &marquee), ("lasso", &lasso)] {
-        for mode in [SelectMode::Touching, SelectMode::Enclosed, SelectMode::Visible] {
+        for mode in [
+            SelectMode::Touching,
+            SelectMode::Enclosed,
+            SelectMode::Visible,
+        ] {
             let s = SelectSettings::default().with_mode(mode);
             let ids = scene.select(&camera, width, height, region, &s);
             println!("{name} {}: {:?}", mode.name(), ids);
@@ -59,7 +74,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         raypick::InstanceId(2),
         &SelectSettings::default().with_mode(SelectMode::Visible),
     );
-    println!("visible triangles of the nearest teapot in the marquee: {}", middle.len());
+    println!(
+        "visible triangles of the nearest teapot in the marquee: {}",
+        middle.len()
+    );
 
     // Snapping: the nearest vertex and edge within 10 pixels, visible only
     // by default, or through everything.

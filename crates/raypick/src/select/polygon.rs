@@ -136,7 +136,16 @@ mod tests {
     #[test]
     fn a_concave_lasso_leaves_its_notch_out() {
         // A "U": the notch x ∈ (1, 2), y < 2 is outside.
-        let u = [v(0., 0.), v(3., 0.), v(3., 3.), v(2., 3.), v(2., 1.), v(1., 1.), v(1., 3.), v(0., 3.)];
+        let u = [
+            v(0., 0.),
+            v(3., 0.),
+            v(3., 3.),
+            v(2., 3.),
+            v(2., 1.),
+            v(1., 1.),
+            v(1., 3.),
+            v(0., 3.),
+        ];
         assert!(in_polygon(v(0.5, 2.0), &u));
         assert!(!in_polygon(v(1.5, 2.0), &u));
         assert!(in_polygon(v(1.5, 1.0), &u), "boundary is inside");

@@ -322,8 +322,15 @@ impl Scene {
         };
         let mut out = BTreeSet::new();
         if settings.mode == SelectMode::Visible {
-            let tris =
-                super::visible::visible(&view, camera, width, height, region, settings, Some(instance));
+            let tris = super::visible::visible(
+                &view,
+                camera,
+                width,
+                height,
+                region,
+                settings,
+                Some(instance),
+            );
             return tris.into_iter().collect();
         }
         let (lo, hi) = region.lo_hi();
@@ -337,7 +344,10 @@ impl Scene {
                 _ => true,
             };
             let _ = view.for_each_triangle(&inst, keep, |t| {
-                let (poly, n) = clip_project(view.triangle(&inst, t).map(|p| inst.rows.local_corner(p)), view.near);
+                let (poly, n) = clip_project(
+                    view.triangle(&inst, t).map(|p| inst.rows.local_corner(p)),
+                    view.near,
+                );
                 let selected = match settings.mode {
                     SelectMode::Touching => region.meets(&poly[..n]),
                     _ => n > 0 && region.holds(&poly[..n]),
@@ -391,8 +401,8 @@ fn touching_instances(view: &View, region: &Region) -> BTreeSet<u32> {
     let _ = view.for_each_instance(lo, hi, |inst| {
         let model = &view.scene.models[inst.instance.model.0 as usize];
         let nonempty = !model.mesh().triangles().is_empty();
-        let inside = nonempty
-            && view.box_inside(&inst, &model.aabb(), |a, b| region.holds_rect(a, b));
+        let inside =
+            nonempty && view.box_inside(&inst, &model.aabb(), |a, b| region.holds_rect(a, b));
         if inside || instance_touches(view, &inst, region, lo, hi, |_| false).is_some() {
             found.insert(inst.index);
         }

@@ -215,7 +215,8 @@ impl Scene {
         let cursor_ray = view.screen.world_ray(cursor.x, cursor.y)?;
         found.into_iter().find_map(|c| {
             let point = self.feature_point(&view, &c, &cursor_ray)?;
-            let seen = settings.occlusion == Occlusion::Through || self.sees(&view, point, settings);
+            let seen =
+                settings.occlusion == Occlusion::Through || self.sees(&view, point, settings);
             seen.then(|| SnapHit {
                 instance: InstanceId(c.instance),
                 feature: c.feature,

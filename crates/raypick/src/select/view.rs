@@ -135,7 +135,8 @@ impl<'a> View<'a> {
                         continue;
                     };
                     if !self.accept.accepts(InstanceId(index), inst.mask)
-                        || !planes.may_meet_sphere(inst.world_sphere.center, inst.world_sphere.radius)
+                        || !planes
+                            .may_meet_sphere(inst.world_sphere.center, inst.world_sphere.radius)
                     {
                         continue;
                     }

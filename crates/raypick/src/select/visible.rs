@@ -74,7 +74,11 @@ impl Search<'_, '_> {
         let Some(t_min) = self.view.near_t(origin, Vec3A::from(ray.direction)) else {
             return;
         };
-        if let Some(hit) = self.view.scene.cast_ray_bare(&ray, &self.rays.with_t_min(t_min)) {
+        if let Some(hit) = self
+            .view
+            .scene
+            .cast_ray_bare(&ray, &self.rays.with_t_min(t_min))
+        {
             self.found
                 .insert(key(hit.instance.0, hit.triangle, self.only));
         }
