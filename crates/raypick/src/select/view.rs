@@ -217,7 +217,7 @@ impl<'a> View<'a> {
     pub fn near_t(&self, origin: Vec3A, direction: Vec3A) -> Option<f32> {
         let f = self.screen.world_rows().forward_plane();
         let rate = f.truncate().dot(direction.as_dvec3());
-        if !(rate > 0.0) {
+        if rate.is_nan() || rate <= 0.0 {
             return None;
         }
         let t = (self.near - f.truncate().dot(origin.as_dvec3()) - f.w) / rate;

@@ -150,7 +150,7 @@ impl Search<'_, '_> {
 fn centres_in(lo: f64, hi: f64, size: u32) -> (u32, u32) {
     let first = (lo - 0.5).ceil().max(0.0);
     let last = ((hi - 0.5).floor() + 1.0).min(size as f64);
-    if !(first < last) {
+    if first.is_nan() || last.is_nan() || first >= last {
         return (0, 0);
     }
     (first as u32, last as u32)
