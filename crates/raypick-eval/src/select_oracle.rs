@@ -238,6 +238,15 @@ pub fn enclosed(scene: &Scene, image: &Image, region: &[DVec2]) -> BTreeSet<u32>
 /// `Visible`: one ray per pixel centre of the image inside the region
 /// (from the near plane on), the instances they hit first.
 pub fn visible(scene: &Scene, image: &Image, contains: impl Fn(DVec2) -> bool) -> BTreeSet<u32> {
+    visible_hits(scene, image, contains).into_iter().map(|(i, _)| i).collect()
+}
+
+/// The (instance, triangle) pairs the rays of [`visible`] hit first.
+pub fn visible_hits(
+    scene: &Scene,
+    image: &Image,
+    contains: impl Fn(DVec2) -> bool,
+) -> BTreeSet<(u32, u32)> {
     let mut out = BTreeSet::new();
     for y in 0..image.height {
         for x in 0..image.width {
@@ -248,7 +257,7 @@ pub fn visible(scene: &Scene, image: &Image, contains: impl Fn(DVec2) -> bool) -
             let (ray, t_min) = image.ray(c.x as f32, c.y as f32);
             let s = RayCastSettings::default().with_t_min(t_min);
             if let Some(h) = scene.cast_ray_bare(&ray, &s) {
-                out.insert(h.instance.0);
+                out.insert((h.instance.0, h.triangle));
             }
         }
     }

@@ -88,14 +88,33 @@ fn case(seed: u64, camera_kind: usize, region_kind: usize) -> Result<[usize; 3],
     // The triangles of one instance: the same oracles, per triangle.
     if let Some(&first) = want.iter().next() {
         let id = raypick::InstanceId(first);
-        let tris = scene.select_triangles(&camera, W, H, &region, id, &settings);
-        let mut expect = Vec::new();
+        let mut touched = Vec::new();
+        let mut inside = Vec::new();
         select_oracle::for_each_world_triangle(&scene, |i, k, t| {
-            if i == id && select_oracle::overlap(&image.projected(t), &polygon) {
-                expect.push(k);
+            let p = image.projected(t);
+            if i == id && select_oracle::overlap(&p, &polygon) {
+                touched.push(k);
+            }
+            if i == id && !p.is_empty() && select_oracle::inside(&polygon, &p) {
+                inside.push(k);
             }
         });
-        prop_assert_eq!(tris, expect, "touching triangles, seed {}", seed);
+        let seen: Vec<u32> = select_oracle::visible_hits(&scene, &image, |c| {
+            select_oracle::in_poly(c, &polygon)
+        })
+        .into_iter()
+        .filter(|&(i, _)| i == id.0)
+        .map(|(_, t)| t)
+        .collect();
+        for (mode, expect) in [
+            (SelectMode::Touching, touched),
+            (SelectMode::Enclosed, inside),
+            (SelectMode::Visible, seen),
+        ] {
+            let s = settings.with_mode(mode);
+            let tris = scene.select_triangles(&camera, W, H, &region, id, &s);
+            prop_assert_eq!(tris, expect, "{:?} triangles, seed {}", mode, seed);
+        }
     }
     Ok([sizes0, sizes1, want.len()])
 }
