@@ -8,7 +8,7 @@ use glam::{Vec3, Vec3A, Vec4};
 use obvhs::triangle::Triangle;
 
 use crate::bounds::{Aabb, BoundingSphere};
-use crate::bvh::{self, BoxRay, Bvh8, BvhPreset, BvhStats};
+use crate::bvh::{self, BoxRay, Bvh8, BvhPreset, BvhStats, Cull};
 use crate::isa::{Isa, PerIsa};
 use crate::kernel::{
     self, Packed, PacketHits, RayLanes, ShearedLanes, TriangleHit, TrianglePacket,
@@ -299,11 +299,12 @@ impl Model {
     /// visited once per leaf.
     pub(crate) fn for_each_triangle_where(
         &self,
-        keep: impl FnMut(&Aabb) -> bool,
+        mut keep: impl FnMut(&Aabb) -> bool,
         mut visit: impl FnMut(u32) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let packets = &self.packets;
-        self.bvh.for_each_leaf_where(keep, |first, count| {
+        let classify = |b: &Aabb| if keep(b) { Cull::Partial } else { Cull::Out };
+        self.bvh.for_each_leaf_where(classify, |first, count, _| {
             for slot in first as usize..(first + count) as usize {
                 visit(packets[slot / 4].id(slot % 4))?;
             }

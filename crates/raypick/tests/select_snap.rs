@@ -57,13 +57,18 @@ fn case(seed: u64, camera_kind: usize, edge: bool, through: bool) -> Result<bool
     let got = scene.snap(&camera, cursor.x as f32, cursor.y as f32, W, H, &settings);
     match (&got, &want) {
         (None, None) => {}
-        (Some(g), Some(w)) => {
-            prop_assert_eq!(
-                (g.instance, g.feature),
-                (w.instance, w.feature),
-                "seed {}",
-                seed
+        (Some(g), Some(w)) if (g.instance, g.feature) != (w.instance, w.feature) => {
+            // A tie that rounding decides: two edges through the vertex
+            // nearest the cursor are equally near in exact arithmetic.
+            prop_assert!(
+                (g.pixel_distance as f64 - w.distance).abs() < 1e-6 * (1.0 + w.distance),
+                "seed {}: {:?} vs {:?}",
+                seed,
+                (g.instance, g.feature, g.pixel_distance),
+                (w.instance, w.feature, w.distance)
             );
+        }
+        (Some(g), Some(w)) => {
             prop_assert!(
                 (g.pixel_distance as f64 - w.distance).abs() < 1e-4,
                 "seed {}: {} vs {}",

@@ -27,6 +27,7 @@ mod tests;
 pub(crate) use build::depth;
 pub use build::BvhPreset;
 pub(crate) use build::{build_triangles, tie_broken, to_obvhs};
+pub(crate) use cull::Cull;
 pub(crate) use slab::BoxRay;
 pub(crate) use traverse::{prefetch, PREFETCH_BYTES};
 pub use wide::BvhStats;

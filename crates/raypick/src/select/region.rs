@@ -334,10 +334,7 @@ impl Scene {
             return tris.into_iter().collect();
         }
         let (lo, hi) = region.lo_hi();
-        let _ = view.for_each_instance(lo, hi, |inst| {
-            if inst.index != instance.0 {
-                return ControlFlow::Continue(());
-            }
+        let _ = view.for_each_instance(lo, hi, None, |i| i != instance.0, |inst| {
             let planes = view.planes(&inst, lo, hi);
             let keep = |b: &crate::bounds::Aabb| match settings.mode {
                 SelectMode::Touching => planes.may_meet_box(b),
@@ -398,11 +395,12 @@ pub(crate) fn instance_touches(
 fn touching_instances(view: &View, region: &Region) -> BTreeSet<u32> {
     let (lo, hi) = region.lo_hi();
     let mut found = BTreeSet::new();
-    let _ = view.for_each_instance(lo, hi, |inst| {
+    let holds_rect = |a, b| region.holds_rect(a, b);
+    let _ = view.for_each_instance(lo, hi, Some(&holds_rect), |_| false, |inst| {
         let model = &view.scene.models[inst.instance.model.0 as usize];
         let nonempty = !model.mesh().triangles().is_empty();
         let inside =
-            nonempty && view.box_inside(&inst, &model.aabb(), |a, b| region.holds_rect(a, b));
+            nonempty && (inst.inside || view.box_inside(&inst, &model.aabb(), holds_rect));
         if inside || instance_touches(view, &inst, region, lo, hi, |_| false).is_some() {
             found.insert(inst.index);
         }
@@ -414,13 +412,13 @@ fn touching_instances(view: &View, region: &Region) -> BTreeSet<u32> {
 fn enclosed_instances(view: &View, region: &Region) -> BTreeSet<u32> {
     let (lo, hi) = region.lo_hi();
     let mut found = BTreeSet::new();
-    let _ = view.for_each_instance(lo, hi, |inst| {
+    let holds_rect = |a, b| region.holds_rect(a, b);
+    let _ = view.for_each_instance(lo, hi, Some(&holds_rect), |_| false, |inst| {
         let model = &view.scene.models[inst.instance.model.0 as usize];
         if model.mesh().triangles().is_empty() {
             return ControlFlow::Continue(());
         }
-        let holds_rect = |a, b| region.holds_rect(a, b);
-        if view.box_inside(&inst, &model.aabb(), holds_rect) {
+        if inst.inside || view.box_inside(&inst, &model.aabb(), holds_rect) {
             found.insert(inst.index);
             return ControlFlow::Continue(());
         }

@@ -153,7 +153,7 @@ impl Scene {
         let view = settings.select.view(self, camera, width, height)?;
         let (lo, hi) = (cursor - radius, cursor + radius);
         let mut found: Vec<Candidate> = Vec::new();
-        let _ = view.for_each_instance(lo, hi, |inst| {
+        let _ = view.for_each_instance(lo, hi, None, |_| false, |inst| {
             let planes = view.planes(&inst, lo, hi);
             let mesh = self.models[inst.instance.model.0 as usize].mesh();
             let _ = view.for_each_triangle(

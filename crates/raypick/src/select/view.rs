@@ -8,6 +8,7 @@ use std::ops::ControlFlow;
 use glam::{DVec2, DVec3, DVec4, Vec3, Vec3A};
 
 use crate::bounds::Aabb;
+use crate::bvh::Cull;
 use crate::camera::Camera;
 use crate::idbuffer::{Corner, Rows, Screen};
 use crate::query::InstanceFilter;
@@ -95,6 +96,9 @@ pub(crate) struct InstanceView<'a> {
     pub instance: &'a Instance,
     /// The rows of its model-space points.
     pub rows: Rows,
+    /// Whether a top-level box around it was proven inside the region (so
+    /// all of it is, in front of the near plane).
+    pub inside: bool,
 }
 
 impl<'a> View<'a> {
@@ -116,27 +120,45 @@ impl<'a> View<'a> {
     }
 
     /// Visits every accepted live instance whose top-level boxes and world
-    /// sphere may meet the frustum of the pixel rectangle `lo..hi`; `visit`
-    /// may break.
+    /// sphere may meet the frustum of the pixel rectangle `lo..hi`, except
+    /// those `skip` names (before any work on them); `visit` may break.
+    /// With `inside`, a top-level box whose projection [`View::box_inside`]
+    /// proves inside the region is not tested further, and the instances
+    /// under it come with [`InstanceView::inside`] set.
     pub fn for_each_instance(
         &self,
         lo: DVec2,
         hi: DVec2,
+        inside: Option<&dyn Fn(DVec2, DVec2) -> bool>,
+        skip: impl Fn(u32) -> bool,
         mut visit: impl FnMut(InstanceView<'a>) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let scene = self.scene;
-        let planes = Planes::new(&self.screen.world_rows(), lo, hi, self.near);
+        let rows = self.screen.world_rows();
+        let planes = Planes::new(&rows, lo, hi, self.near);
         let top = scene.top_level();
         top.wide.for_each_leaf_where(
-            |b| planes.may_meet_box(b),
-            |first, count| {
+            |b| {
+                if !planes.may_meet_box(b) {
+                    Cull::Out
+                } else if inside.is_some_and(|f| self.rows_box_inside(&rows, b, f)) {
+                    Cull::In
+                } else {
+                    Cull::Partial
+                }
+            },
+            |first, count, held| {
                 for &index in top.members(first, count) {
                     let Some(inst) = &scene.instances[index as usize] else {
                         continue;
                     };
-                    if !self.accept.accepts(InstanceId(index), inst.mask)
-                        || !planes
-                            .may_meet_sphere(inst.world_sphere.center, inst.world_sphere.radius)
+                    if skip(index)
+                        || !self.accept.accepts(InstanceId(index), inst.mask)
+                        || !(held
+                            || planes.may_meet_sphere(
+                                inst.world_sphere.center,
+                                inst.world_sphere.radius,
+                            ))
                     {
                         continue;
                     }
@@ -144,6 +166,7 @@ impl<'a> View<'a> {
                         index,
                         instance: inst,
                         rows: self.screen.rows_for(inst),
+                        inside: held,
                     })?;
                 }
                 ControlFlow::Continue(())
@@ -167,13 +190,18 @@ impl<'a> View<'a> {
         b: &Aabb,
         inside: impl Fn(DVec2, DVec2) -> bool,
     ) -> bool {
+        self.rows_box_inside(&inst.rows, b, inside)
+    }
+
+    /// [`View::box_inside`] for a box in the space of `rows`.
+    fn rows_box_inside(&self, rows: &Rows, b: &Aabb, inside: impl Fn(DVec2, DVec2) -> bool) -> bool {
         if !b.is_valid() {
             return false;
         }
         let (mut lo, mut hi) = (DVec2::INFINITY, DVec2::NEG_INFINITY);
         for k in 0..8 {
             let pick = |bit: usize, l: f32, h: f32| if k & bit == 0 { l } else { h };
-            let c = inst.rows.local_corner(Vec3::new(
+            let c = rows.local_corner(Vec3::new(
                 pick(1, b.min.x, b.max.x),
                 pick(2, b.min.y, b.max.y),
                 pick(4, b.min.z, b.max.z),

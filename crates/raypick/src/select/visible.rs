@@ -25,6 +25,11 @@ use crate::scene::InstanceId;
 /// Tiles of at most this many pixels are cast pixel by pixel.
 const LEAF_PIXELS: u32 = 16;
 
+/// The spacing (pixels) of the rays cast before the tiles are tried: one
+/// pixel in 16, a sixteenth of the per-pixel cost, finds every instance
+/// that covers a 4×4 block.
+const SEED_STRIDE: u32 = 4;
+
 /// How far (pixels) a tile's frustum is grown beyond its outermost pixel
 /// centres: the rays are rounded to f32 and tested in f32, the proof runs
 /// in f64, and a triangle within rounding of the tile's edge must count.
@@ -96,10 +101,8 @@ impl Search<'_, '_> {
         let found = &self.found;
         let only = self.only;
         let view = &self.proof;
-        view.for_each_instance(lo, hi, |inst| {
-            if found.contains(&key(inst.index, u32::MAX, only)) {
-                return ControlFlow::Continue(());
-            }
+        let instance_found = |i: u32| found.contains(&key(i, u32::MAX, only));
+        view.for_each_instance(lo, hi, None, instance_found, |inst| {
             let skip = |t: u32| found.contains(&key(inst.index, t, only));
             match instance_touches(view, &inst, &tile, lo, hi, skip) {
                 Some(_) => ControlFlow::Break(()),
@@ -123,21 +126,23 @@ impl Search<'_, '_> {
         if !self.region.meets(&corners) {
             return;
         }
-        if !self.unproven(x0, y0, x1, y1) {
-            return;
-        }
         let (w, h) = (x1 - x0, y1 - y0);
         if w * h <= LEAF_PIXELS {
-            for y in y0..y1 {
-                for x in x0..x1 {
-                    self.cast(x, y);
+            if self.unproven(x0, y0, x1, y1) {
+                for y in y0..y1 {
+                    for x in x0..x1 {
+                        self.cast(x, y);
+                    }
                 }
             }
             return;
         }
-        // A ray at the middle first: what it finds may prove the quarters.
+        // A ray at the middle first: what it finds may prove the tile.
         let (xm, ym) = (x0 + w / 2, y0 + h / 2);
         self.cast(xm, ym);
+        if !self.unproven(x0, y0, x1, y1) {
+            return;
+        }
         self.tile(x0, y0, xm, ym);
         self.tile(xm, y0, x1, ym);
         self.tile(x0, ym, xm, y1);
@@ -192,6 +197,14 @@ pub(super) fn visible(
         only,
         found: HashSet::new(),
     };
+    // A sparse lattice of rays first, so that most instances in view are
+    // known before the first proof is tried (a proof fails on any
+    // instance not yet found, hidden ones included).
+    for y in (y0 + SEED_STRIDE / 2..y1).step_by(SEED_STRIDE as usize) {
+        for x in (x0 + SEED_STRIDE / 2..x1).step_by(SEED_STRIDE as usize) {
+            search.cast(x, y);
+        }
+    }
     search.tile(x0, y0, x1, y1);
     search
         .found
