@@ -151,6 +151,35 @@ impl Scene {
             return None;
         }
         let view = settings.select.view(self, camera, width, height)?;
+        let cursor_ray = view.screen.world_ray(cursor.x, cursor.y)?;
+        // Nearest first by rings: every feature within `r` is gathered, so
+        // the nearest seen one among them is the nearest seen one overall if
+        // any is within `r`; on a dense mesh the first ring of a pixel holds
+        // a few dozen triangles instead of the thousands within the radius.
+        let mut r = radius.min(1.0);
+        loop {
+            let found = self.snap_candidates(&view, cursor, r, settings.to);
+            let best = found.into_iter().find_map(|c| {
+                let point = self.feature_point(&view, &c, &cursor_ray)?;
+                let seen =
+                    settings.occlusion == Occlusion::Through || self.sees(&view, point, settings);
+                seen.then(|| SnapHit {
+                    instance: InstanceId(c.instance),
+                    feature: c.feature,
+                    point: point.as_vec3(),
+                    pixel_distance: c.distance as f32,
+                })
+            });
+            if best.is_some() || r >= radius {
+                return best;
+            }
+            r = (r * 4.0).min(radius);
+        }
+    }
+
+    /// Every feature of kind `to` within `radius` pixels of `cursor`,
+    /// nearest first (ties by instance, then feature), each once.
+    fn snap_candidates(&self, view: &View, cursor: DVec2, radius: f64, to: Snap) -> Vec<Candidate> {
         let (lo, hi) = (cursor - radius, cursor + radius);
         let mut found: Vec<Candidate> = Vec::new();
         let _ = view.for_each_instance(lo, hi, None, |_| false, |inst| {
@@ -172,7 +201,7 @@ impl Scene {
                             });
                         }
                     };
-                    match settings.to {
+                    match to {
                         Snap::Vertex => {
                             for (c, &v) in corners.iter().zip(&tri) {
                                 if c.forward >= view.near && c.h.z > 0.0 {
@@ -212,18 +241,8 @@ impl Scene {
                 .then((a.instance, a.feature).cmp(&(b.instance, b.feature)))
         });
         found.dedup_by_key(|c| (c.instance, c.feature));
-        let cursor_ray = view.screen.world_ray(cursor.x, cursor.y)?;
-        found.into_iter().find_map(|c| {
-            let point = self.feature_point(&view, &c, &cursor_ray)?;
-            let seen =
-                settings.occlusion == Occlusion::Through || self.sees(&view, point, settings);
-            seen.then(|| SnapHit {
-                instance: InstanceId(c.instance),
-                feature: c.feature,
-                point: point.as_vec3(),
-                pixel_distance: c.distance as f32,
-            })
-        })
+        found
+
     }
 
     /// The world point of a candidate (see [`SnapHit::point`]).
