@@ -46,7 +46,9 @@ fn snap(c: &mut Criterion) {
         height: H,
         near: SelectSettings::default().near as f64,
     };
-    let settings = SnapSettings::default().with_to(Snap::Vertex).with_radius(8.0);
+    let settings = SnapSettings::default()
+        .with_to(Snap::Vertex)
+        .with_radius(8.0);
     let (x, y) = (400.5, 300.5);
     let size = format!("1x{}", w.scene.instanced_triangles());
     group.bench_function(BenchmarkId::new("snap", &size), |b| {
@@ -76,13 +78,14 @@ fn visible(c: &mut Criterion) {
     group.bench_function(BenchmarkId::new("visible", "10000x10000"), |b| {
         b.iter(|| w.scene.select(&w.camera, W, H, &region, &settings))
     });
-    group.bench_function(BenchmarkId::new("visible_brute_force", "10000x10000"), |b| {
-        b.iter(|| {
-            select_oracle::visible(&w.scene, &image, |p| {
-                select_oracle::in_poly(p, &polygon)
+    group.bench_function(
+        BenchmarkId::new("visible_brute_force", "10000x10000"),
+        |b| {
+            b.iter(|| {
+                select_oracle::visible(&w.scene, &image, |p| select_oracle::in_poly(p, &polygon))
             })
-        })
-    });
+        },
+    );
     group.finish();
 }
 

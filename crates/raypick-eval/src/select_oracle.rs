@@ -238,7 +238,10 @@ pub fn enclosed(scene: &Scene, image: &Image, region: &[DVec2]) -> BTreeSet<u32>
 /// `Visible`: one ray per pixel centre of the image inside the region
 /// (from the near plane on), the instances they hit first.
 pub fn visible(scene: &Scene, image: &Image, contains: impl Fn(DVec2) -> bool) -> BTreeSet<u32> {
-    visible_hits(scene, image, contains).into_iter().map(|(i, _)| i).collect()
+    visible_hits(scene, image, contains)
+        .into_iter()
+        .map(|(i, _)| i)
+        .collect()
 }
 
 /// The (instance, triangle) pairs the rays of [`visible`] hit first.

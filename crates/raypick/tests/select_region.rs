@@ -99,13 +99,12 @@ fn case(seed: u64, camera_kind: usize, region_kind: usize) -> Result<[usize; 3],
                 inside.push(k);
             }
         });
-        let seen: Vec<u32> = select_oracle::visible_hits(&scene, &image, |c| {
-            select_oracle::in_poly(c, &polygon)
-        })
-        .into_iter()
-        .filter(|&(i, _)| i == id.0)
-        .map(|(_, t)| t)
-        .collect();
+        let seen: Vec<u32> =
+            select_oracle::visible_hits(&scene, &image, |c| select_oracle::in_poly(c, &polygon))
+                .into_iter()
+                .filter(|&(i, _)| i == id.0)
+                .map(|(_, t)| t)
+                .collect();
         for (mode, expect) in [
             (SelectMode::Touching, touched),
             (SelectMode::Enclosed, inside),

@@ -334,28 +334,34 @@ impl Scene {
             return tris.into_iter().collect();
         }
         let (lo, hi) = region.lo_hi();
-        let _ = view.for_each_instance(lo, hi, None, |i| i != instance.0, |inst| {
-            let planes = view.planes(&inst, lo, hi);
-            let keep = |b: &crate::bounds::Aabb| match settings.mode {
-                SelectMode::Touching => planes.may_meet_box(b),
-                _ => true,
-            };
-            let _ = view.for_each_triangle(&inst, keep, |t| {
-                let (poly, n) = clip_project(
-                    view.triangle(&inst, t).map(|p| inst.rows.local_corner(p)),
-                    view.near,
-                );
-                let selected = match settings.mode {
-                    SelectMode::Touching => region.meets(&poly[..n]),
-                    _ => n > 0 && region.holds(&poly[..n]),
+        let _ = view.for_each_instance(
+            lo,
+            hi,
+            None,
+            |i| i != instance.0,
+            |inst| {
+                let planes = view.planes(&inst, lo, hi);
+                let keep = |b: &crate::bounds::Aabb| match settings.mode {
+                    SelectMode::Touching => planes.may_meet_box(b),
+                    _ => true,
                 };
-                if selected {
-                    out.insert(t);
-                }
-                ControlFlow::Continue(())
-            });
-            ControlFlow::Break(())
-        });
+                let _ = view.for_each_triangle(&inst, keep, |t| {
+                    let (poly, n) = clip_project(
+                        view.triangle(&inst, t).map(|p| inst.rows.local_corner(p)),
+                        view.near,
+                    );
+                    let selected = match settings.mode {
+                        SelectMode::Touching => region.meets(&poly[..n]),
+                        _ => n > 0 && region.holds(&poly[..n]),
+                    };
+                    if selected {
+                        out.insert(t);
+                    }
+                    ControlFlow::Continue(())
+                });
+                ControlFlow::Break(())
+            },
+        );
         out.into_iter().collect()
     }
 }
@@ -396,16 +402,22 @@ fn touching_instances(view: &View, region: &Region) -> BTreeSet<u32> {
     let (lo, hi) = region.lo_hi();
     let mut found = BTreeSet::new();
     let holds_rect = |a, b| region.holds_rect(a, b);
-    let _ = view.for_each_instance(lo, hi, Some(&holds_rect), |_| false, |inst| {
-        let model = &view.scene.models[inst.instance.model.0 as usize];
-        let nonempty = !model.mesh().triangles().is_empty();
-        let inside =
-            nonempty && (inst.inside || view.box_inside(&inst, &model.aabb(), holds_rect));
-        if inside || instance_touches(view, &inst, region, lo, hi, |_| false).is_some() {
-            found.insert(inst.index);
-        }
-        ControlFlow::Continue(())
-    });
+    let _ = view.for_each_instance(
+        lo,
+        hi,
+        Some(&holds_rect),
+        |_| false,
+        |inst| {
+            let model = &view.scene.models[inst.instance.model.0 as usize];
+            let nonempty = !model.mesh().triangles().is_empty();
+            let inside =
+                nonempty && (inst.inside || view.box_inside(&inst, &model.aabb(), holds_rect));
+            if inside || instance_touches(view, &inst, region, lo, hi, |_| false).is_some() {
+                found.insert(inst.index);
+            }
+            ControlFlow::Continue(())
+        },
+    );
     found
 }
 
@@ -413,47 +425,53 @@ fn enclosed_instances(view: &View, region: &Region) -> BTreeSet<u32> {
     let (lo, hi) = region.lo_hi();
     let mut found = BTreeSet::new();
     let holds_rect = |a, b| region.holds_rect(a, b);
-    let _ = view.for_each_instance(lo, hi, Some(&holds_rect), |_| false, |inst| {
-        let model = &view.scene.models[inst.instance.model.0 as usize];
-        if model.mesh().triangles().is_empty() {
-            return ControlFlow::Continue(());
-        }
-        if inst.inside || view.box_inside(&inst, &model.aabb(), holds_rect) {
-            found.insert(inst.index);
-            return ControlFlow::Continue(());
-        }
-        // Boxes wholly inside hold only triangles inside, all in front.
-        let seen = Cell::new(false);
-        let mut escaped = false;
-        let _ = view.for_each_triangle(
-            &inst,
-            |b| {
-                if view.box_inside(&inst, b, holds_rect) {
+    let _ = view.for_each_instance(
+        lo,
+        hi,
+        Some(&holds_rect),
+        |_| false,
+        |inst| {
+            let model = &view.scene.models[inst.instance.model.0 as usize];
+            if model.mesh().triangles().is_empty() {
+                return ControlFlow::Continue(());
+            }
+            if inst.inside || view.box_inside(&inst, &model.aabb(), holds_rect) {
+                found.insert(inst.index);
+                return ControlFlow::Continue(());
+            }
+            // Boxes wholly inside hold only triangles inside, all in front.
+            let seen = Cell::new(false);
+            let mut escaped = false;
+            let _ = view.for_each_triangle(
+                &inst,
+                |b| {
+                    if view.box_inside(&inst, b, holds_rect) {
+                        seen.set(true);
+                        false
+                    } else {
+                        true
+                    }
+                },
+                |t| {
+                    let corners = view.triangle(&inst, t).map(|p| inst.rows.local_corner(p));
+                    let (poly, n) = clip_project(corners, view.near);
+                    if n == 0 {
+                        return ControlFlow::Continue(());
+                    }
                     seen.set(true);
-                    false
-                } else {
-                    true
-                }
-            },
-            |t| {
-                let corners = view.triangle(&inst, t).map(|p| inst.rows.local_corner(p));
-                let (poly, n) = clip_project(corners, view.near);
-                if n == 0 {
-                    return ControlFlow::Continue(());
-                }
-                seen.set(true);
-                if region.holds(&poly[..n]) {
-                    ControlFlow::Continue(())
-                } else {
-                    escaped = true;
-                    ControlFlow::Break(())
-                }
-            },
-        );
-        if seen.get() && !escaped {
-            found.insert(inst.index);
-        }
-        ControlFlow::Continue(())
-    });
+                    if region.holds(&poly[..n]) {
+                        ControlFlow::Continue(())
+                    } else {
+                        escaped = true;
+                        ControlFlow::Break(())
+                    }
+                },
+            );
+            if seen.get() && !escaped {
+                found.insert(inst.index);
+            }
+            ControlFlow::Continue(())
+        },
+    );
     found
 }

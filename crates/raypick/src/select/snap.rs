@@ -182,59 +182,69 @@ impl Scene {
     fn snap_candidates(&self, view: &View, cursor: DVec2, radius: f64, to: Snap) -> Vec<Candidate> {
         let (lo, hi) = (cursor - radius, cursor + radius);
         let mut found: Vec<Candidate> = Vec::new();
-        let _ = view.for_each_instance(lo, hi, None, |_| false, |inst| {
-            let planes = view.planes(&inst, lo, hi);
-            let mesh = self.models[inst.instance.model.0 as usize].mesh();
-            let _ = view.for_each_triangle(
-                &inst,
-                |b| planes.may_meet_box(b),
-                |t| {
-                    let tri = mesh.triangles()[t as usize];
-                    let corners = view.triangle(&inst, t).map(|p| inst.rows.local_corner(p));
-                    let mut offer = |distance: f64, feature: Feature, pixel: DVec2| {
-                        if distance <= radius {
-                            found.push(Candidate {
-                                distance,
-                                instance: inst.index,
-                                feature,
-                                pixel,
-                            });
-                        }
-                    };
-                    match to {
-                        Snap::Vertex => {
-                            for (c, &v) in corners.iter().zip(&tri) {
-                                if c.forward >= view.near && c.h.z > 0.0 {
-                                    offer(c.pixel.distance(cursor), Feature::Vertex(v), c.pixel);
+        let _ = view.for_each_instance(
+            lo,
+            hi,
+            None,
+            |_| false,
+            |inst| {
+                let planes = view.planes(&inst, lo, hi);
+                let mesh = self.models[inst.instance.model.0 as usize].mesh();
+                let _ = view.for_each_triangle(
+                    &inst,
+                    |b| planes.may_meet_box(b),
+                    |t| {
+                        let tri = mesh.triangles()[t as usize];
+                        let corners = view.triangle(&inst, t).map(|p| inst.rows.local_corner(p));
+                        let mut offer = |distance: f64, feature: Feature, pixel: DVec2| {
+                            if distance <= radius {
+                                found.push(Candidate {
+                                    distance,
+                                    instance: inst.index,
+                                    feature,
+                                    pixel,
+                                });
+                            }
+                        };
+                        match to {
+                            Snap::Vertex => {
+                                for (c, &v) in corners.iter().zip(&tri) {
+                                    if c.forward >= view.near && c.h.z > 0.0 {
+                                        offer(
+                                            c.pixel.distance(cursor),
+                                            Feature::Vertex(v),
+                                            c.pixel,
+                                        );
+                                    }
+                                }
+                            }
+                            Snap::Edge => {
+                                for i in 0..3 {
+                                    let j = (i + 1) % 3;
+                                    let Some([(a, _), (b, _)]) =
+                                        clip_segment(&corners[i], &corners[j], view.near)
+                                    else {
+                                        continue;
+                                    };
+                                    let q = polygon::closest_on_segment(cursor, a, b);
+                                    let e = [tri[i].min(tri[j]), tri[i].max(tri[j])];
+                                    offer(q.distance(cursor), Feature::Edge(e), q);
+                                }
+                            }
+                            Snap::Face => {
+                                let (poly, n) = clip_project(corners, view.near);
+                                if n > 0 {
+                                    let q = polygon::closest_in_convex(cursor, &poly[..n]);
+                                    offer(q.distance(cursor), Feature::Face(t), q);
                                 }
                             }
                         }
-                        Snap::Edge => {
-                            for i in 0..3 {
-                                let j = (i + 1) % 3;
-                                let Some([(a, _), (b, _)]) =
-                                    clip_segment(&corners[i], &corners[j], view.near)
-                                else {
-                                    continue;
-                                };
-                                let q = polygon::closest_on_segment(cursor, a, b);
-                                let e = [tri[i].min(tri[j]), tri[i].max(tri[j])];
-                                offer(q.distance(cursor), Feature::Edge(e), q);
-                            }
-                        }
-                        Snap::Face => {
-                            let (poly, n) = clip_project(corners, view.near);
-                            if n > 0 {
-                                let q = polygon::closest_in_convex(cursor, &poly[..n]);
-                                offer(q.distance(cursor), Feature::Face(t), q);
-                            }
-                        }
-                    }
-                    ControlFlow::Continue(())
-                },
-            );
-            ControlFlow::Continue(())
-        });
+                        ControlFlow::Continue(())
+                    },
+                );
+                ControlFlow::Continue(())
+            },
+        );
         found.sort_by(|a, b| {
             a.distance
                 .total_cmp(&b.distance)
@@ -242,7 +252,6 @@ impl Scene {
         });
         found.dedup_by_key(|c| (c.instance, c.feature));
         found
-
     }
 
     /// The world point of a candidate (see [`SnapHit::point`]).

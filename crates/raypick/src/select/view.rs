@@ -194,7 +194,12 @@ impl<'a> View<'a> {
     }
 
     /// [`View::box_inside`] for a box in the space of `rows`.
-    fn rows_box_inside(&self, rows: &Rows, b: &Aabb, inside: impl Fn(DVec2, DVec2) -> bool) -> bool {
+    fn rows_box_inside(
+        &self,
+        rows: &Rows,
+        b: &Aabb,
+        inside: impl Fn(DVec2, DVec2) -> bool,
+    ) -> bool {
         if !b.is_valid() {
             return false;
         }
