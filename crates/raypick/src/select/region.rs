@@ -294,13 +294,18 @@ impl Scene {
         let Some(view) = settings.view(self, camera, width, height) else {
             return Vec::new();
         };
-        let found: BTreeSet<u32> = match settings.mode {
+        let mut found: Vec<u32> = match settings.mode {
             SelectMode::Touching => touching_instances(&view, region),
             SelectMode::Enclosed => enclosed_instances(&view, region),
             SelectMode::Visible => {
                 super::visible::visible(&view, camera, width, height, region, settings, None)
+                    .into_iter()
+                    .collect()
             }
         };
+        // Each instance is visited once; ids ascending.
+        found.sort_unstable();
+        found.dedup();
         found.into_iter().map(InstanceId).collect()
     }
 
@@ -347,7 +352,7 @@ impl Scene {
                 };
                 let _ = view.for_each_triangle(&inst, keep, |t| {
                     let (poly, n) = clip_project(
-                        view.triangle(&inst, t).map(|p| inst.rows.local_corner(p)),
+                        view.triangle(&inst, t).map(|p| inst.rows().local_corner(p)),
                         view.near,
                     );
                     let selected = match settings.mode {
@@ -386,7 +391,7 @@ pub(crate) fn instance_touches(
             if skip(t) {
                 return ControlFlow::Continue(());
             }
-            let corners = view.triangle(inst, t).map(|p| inst.rows.local_corner(p));
+            let corners = view.triangle(inst, t).map(|p| inst.rows().local_corner(p));
             let (poly, n) = clip_project(corners, view.near);
             if region.meets(&poly[..n]) {
                 hit = Some(t);
@@ -398,9 +403,9 @@ pub(crate) fn instance_touches(
     hit
 }
 
-fn touching_instances(view: &View, region: &Region) -> BTreeSet<u32> {
+fn touching_instances(view: &View, region: &Region) -> Vec<u32> {
     let (lo, hi) = region.lo_hi();
-    let mut found = BTreeSet::new();
+    let mut found = Vec::new();
     let holds_rect = |a, b| region.holds_rect(a, b);
     let _ = view.for_each_instance(
         lo,
@@ -413,7 +418,7 @@ fn touching_instances(view: &View, region: &Region) -> BTreeSet<u32> {
             let inside =
                 nonempty && (inst.inside || view.box_inside(&inst, &model.aabb(), holds_rect));
             if inside || instance_touches(view, &inst, region, lo, hi, |_| false).is_some() {
-                found.insert(inst.index);
+                found.push(inst.index);
             }
             ControlFlow::Continue(())
         },
@@ -421,9 +426,9 @@ fn touching_instances(view: &View, region: &Region) -> BTreeSet<u32> {
     found
 }
 
-fn enclosed_instances(view: &View, region: &Region) -> BTreeSet<u32> {
+fn enclosed_instances(view: &View, region: &Region) -> Vec<u32> {
     let (lo, hi) = region.lo_hi();
-    let mut found = BTreeSet::new();
+    let mut found = Vec::new();
     let holds_rect = |a, b| region.holds_rect(a, b);
     let _ = view.for_each_instance(
         lo,
@@ -436,7 +441,7 @@ fn enclosed_instances(view: &View, region: &Region) -> BTreeSet<u32> {
                 return ControlFlow::Continue(());
             }
             if inst.inside || view.box_inside(&inst, &model.aabb(), holds_rect) {
-                found.insert(inst.index);
+                found.push(inst.index);
                 return ControlFlow::Continue(());
             }
             // Boxes wholly inside hold only triangles inside, all in front.
@@ -453,7 +458,7 @@ fn enclosed_instances(view: &View, region: &Region) -> BTreeSet<u32> {
                     }
                 },
                 |t| {
-                    let corners = view.triangle(&inst, t).map(|p| inst.rows.local_corner(p));
+                    let corners = view.triangle(&inst, t).map(|p| inst.rows().local_corner(p));
                     let (poly, n) = clip_project(corners, view.near);
                     if n == 0 {
                         return ControlFlow::Continue(());
@@ -468,7 +473,7 @@ fn enclosed_instances(view: &View, region: &Region) -> BTreeSet<u32> {
                 },
             );
             if seen.get() && !escaped {
-                found.insert(inst.index);
+                found.push(inst.index);
             }
             ControlFlow::Continue(())
         },

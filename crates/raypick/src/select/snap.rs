@@ -195,7 +195,7 @@ impl Scene {
                     |b| planes.may_meet_box(b),
                     |t| {
                         let tri = mesh.triangles()[t as usize];
-                        let corners = view.triangle(&inst, t).map(|p| inst.rows.local_corner(p));
+                        let corners = view.triangle(&inst, t).map(|p| inst.rows().local_corner(p));
                         let mut offer = |distance: f64, feature: Feature, pixel: DVec2| {
                             if distance <= radius {
                                 found.push(Candidate {

@@ -3,6 +3,7 @@
 //! top-level boxes and instance spheres and in each instance's model space
 //! for its BVH boxes, and the exact clip-and-project of one triangle.
 
+use std::cell::OnceCell;
 use std::ops::ControlFlow;
 
 use glam::{DVec2, DVec3, DVec4, Vec3, Vec3A};
@@ -94,11 +95,21 @@ pub(crate) struct View<'a> {
 pub(crate) struct InstanceView<'a> {
     pub index: u32,
     pub instance: &'a Instance,
-    /// The rows of its model-space points.
-    pub rows: Rows,
+    screen: &'a Screen,
+    /// The rows of its model-space points, composed on first use (an
+    /// instance under a box proven inside needs none).
+    rows: OnceCell<Rows>,
     /// Whether a top-level box around it was proven inside the region (so
     /// all of it is, in front of the near plane).
     pub inside: bool,
+}
+
+impl InstanceView<'_> {
+    /// The rows of its model-space points.
+    pub fn rows(&self) -> &Rows {
+        self.rows
+            .get_or_init(|| self.screen.rows_for(self.instance))
+    }
 }
 
 impl<'a> View<'a> {
@@ -131,7 +142,7 @@ impl<'a> View<'a> {
         hi: DVec2,
         inside: Option<&dyn Fn(DVec2, DVec2) -> bool>,
         skip: impl Fn(u32) -> bool,
-        mut visit: impl FnMut(InstanceView<'a>) -> ControlFlow<()>,
+        mut visit: impl FnMut(InstanceView<'_>) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let scene = self.scene;
         let rows = self.screen.world_rows();
@@ -165,7 +176,8 @@ impl<'a> View<'a> {
                     visit(InstanceView {
                         index,
                         instance: inst,
-                        rows: self.screen.rows_for(inst),
+                        screen: &self.screen,
+                        rows: OnceCell::new(),
                         inside: held,
                     })?;
                 }
@@ -177,7 +189,7 @@ impl<'a> View<'a> {
     /// The half-spaces of the rectangle `lo..hi` for an instance's
     /// model-space points.
     pub fn planes(&self, inst: &InstanceView, lo: DVec2, hi: DVec2) -> Planes {
-        Planes::new(&inst.rows, lo, hi, self.near)
+        Planes::new(inst.rows(), lo, hi, self.near)
     }
 
     /// Whether everything in the model-space box `b` of `inst` is in front
@@ -190,7 +202,7 @@ impl<'a> View<'a> {
         b: &Aabb,
         inside: impl Fn(DVec2, DVec2) -> bool,
     ) -> bool {
-        self.rows_box_inside(&inst.rows, b, inside)
+        self.rows_box_inside(inst.rows(), b, inside)
     }
 
     /// [`View::box_inside`] for a box in the space of `rows`.
