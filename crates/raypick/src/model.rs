@@ -343,9 +343,9 @@ impl Model {
         mut keep: impl FnMut(&Aabb) -> bool,
         mut visit: impl FnMut(u32) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
-        let packets = &self.packets;
+        let Accel { bvh, packets } = self.accel();
         let classify = |b: &Aabb| if keep(b) { Cull::Partial } else { Cull::Out };
-        self.bvh.for_each_leaf_where(classify, |first, count, _| {
+        bvh.for_each_leaf_where(classify, |first, count, _| {
             for slot in first as usize..(first + count) as usize {
                 visit(packets[slot / 4].id(slot % 4))?;
             }
