@@ -113,6 +113,35 @@ impl Scene {
         ModelId(self.models.len() as u32 - 1)
     }
 
+    /// Replaces model `id` (its mesh was edited) and returns the old one.
+    /// Every instance of it keeps its id, transform, mask and source; the
+    /// next query sees the new geometry. The top level is refitted like a
+    /// move (boxes only grow, so it stays conservative) or, once worn,
+    /// rebuilt on the next query.
+    pub fn replace_model(&mut self, id: ModelId, model: Model) -> Result<Model, SceneError> {
+        let slot = self
+            .models
+            .get_mut(id.0 as usize)
+            .ok_or(SceneError::UnknownModel(id))?;
+        let old = std::mem::replace(slot, model);
+        let model = &self.models[id.0 as usize];
+        let mut refitted = true;
+        for (index, slot) in self.instances.iter_mut().enumerate() {
+            let Some(inst) = slot.as_mut().filter(|inst| inst.model == id) else {
+                continue;
+            };
+            inst.world_sphere = model.bounding_sphere().transformed(&inst.world_from_local);
+            let b = model.aabb().transformed(&inst.world_from_local);
+            if let Some(top) = self.top.get_mut() {
+                refitted = refitted && top.grow(index, b);
+            }
+        }
+        if !refitted {
+            self.top.take();
+        }
+        Ok(old)
+    }
+
     /// Places `model` with `world_from_local` (mask `u32::MAX`, source
     /// [`Source::Code`]).
     pub fn add_instance(
