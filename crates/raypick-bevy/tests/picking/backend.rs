@@ -87,6 +87,9 @@ fn pointer_hits_equal_those_of_bevys_backend() {
         }
         entities.push(e);
     }
+    // Bevy's backend needs each entity's `Aabb`, computed at the end of the
+    // first frame; raypick's scene has them from the start.
+    app.update();
     let mut compared = 0;
     for frame in 0..12 {
         if frame == 6 {

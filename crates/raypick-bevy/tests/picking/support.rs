@@ -118,7 +118,8 @@ pub fn cast_both(
 
 /// Asserts two hit lists agree: the same entities and triangles in the
 /// same order, depths within 1e-5 relative, positions within 1e-5 of the
-/// depth (at least 1e-5), normals within 1e-4 rad.
+/// depth (at least 1e-5), normals within 1e-4 rad plus what the points'
+/// distance turns them by.
 pub fn assert_same(bevy: &[Seen], ours: &[Seen], what: &str) {
     let ids = |s: &[Seen]| s.iter().map(|h| (h.entity, h.triangle)).collect::<Vec<_>>();
     assert_eq!(ids(bevy), ids(ours), "{what}: entities and triangles");
@@ -131,8 +132,17 @@ pub fn assert_same(bevy: &[Seen], ours: &[Seen], what: &str) {
             b.position,
             o.position
         );
+        // The normals are interpolated at points that differ by `moved`:
+        // on surfaces curved with radius 0.25 or more (the shapes at the
+        // smallest scale) that turns them by at most 4·moved.
+        let moved = (b.position - o.position).length();
         let angle = b.normal.cross(o.normal).length().asin();
-        assert!(b.normal.dot(o.normal) > 0.0 && angle <= 1e-4, "{what}: normal {} vs {}", b.normal, o.normal);
+        assert!(
+            b.normal.dot(o.normal) > 0.0 && angle <= 1e-4 + 4.0 * moved,
+            "{what}: normal {} vs {} ({angle} rad, points {moved} apart)",
+            b.normal,
+            o.normal
+        );
     }
 }
 
