@@ -79,12 +79,17 @@ fn world(mesh: Mesh, places: &[Vec3], ray: Ray3d) -> App {
 }
 
 /// Times `system` alone on the app's world, clearing the hits it sends.
-fn backend<M>(app: &mut App, system: impl IntoScheduleConfigs<bevy_ecs::system::ScheduleSystem, M>) -> impl FnMut() + '_ {
+fn backend<M>(
+    app: &mut App,
+    system: impl IntoScheduleConfigs<bevy_ecs::system::ScheduleSystem, M>,
+) -> impl FnMut() + '_ {
     let mut schedule = Schedule::default();
     schedule.add_systems(system);
     move || {
         schedule.run(app.world_mut());
-        app.world_mut().resource_mut::<Messages<PointerHits>>().clear();
+        app.world_mut()
+            .resource_mut::<Messages<PointerHits>>()
+            .clear();
     }
 }
 
@@ -96,7 +101,9 @@ fn sphere(triangles: u32) -> Mesh {
 
 fn one_mesh(c: &mut Criterion) {
     let mut group = c.benchmark_group("one_mesh");
-    group.warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
+    group
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
     for n in [1_000u32, 10_000, 100_000, 1_000_000] {
         let ray = Ray3d::new(Vec3::new(0.1, 0.2, 5.0), Dir3::NEG_Z);
         let mut app = world(sphere(n), &[Vec3::ZERO], ray);
@@ -114,15 +121,26 @@ fn one_mesh(c: &mut Criterion) {
 fn grid(e: usize) -> (Vec<Vec3>, Ray3d) {
     let side = (e as f32).cbrt().ceil() as usize;
     let places = (0..e)
-        .map(|i| Vec3::new((i % side) as f32, ((i / side) % side) as f32, (i / side / side) as f32) * 3.0)
+        .map(|i| {
+            Vec3::new(
+                (i % side) as f32,
+                ((i / side) % side) as f32,
+                (i / side / side) as f32,
+            ) * 3.0
+        })
         .collect();
-    let ray = Ray3d::new(Vec3::splat(-5.0), Dir3::new(Vec3::new(1.0, 1.02, 0.98)).unwrap());
+    let ray = Ray3d::new(
+        Vec3::splat(-5.0),
+        Dir3::new(Vec3::new(1.0, 1.02, 0.98)).unwrap(),
+    );
     (places, ray)
 }
 
 fn entities(c: &mut Criterion) {
     let mut group = c.benchmark_group("entities");
-    group.warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
+    group
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
     for e in [100usize, 1_000, 10_000] {
         let (places, ray) = grid(e);
         let mut app = world(sphere(960), &places, ray);
@@ -140,7 +158,9 @@ fn entities(c: &mut Criterion) {
 /// timed).
 fn sync(c: &mut Criterion) {
     let mut group = c.benchmark_group("sync");
-    group.warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(2));
+    group
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
     for e in [100usize, 1_000, 10_000] {
         let (places, ray) = grid(e);
         let mut app = world(sphere(960), &places, ray);
@@ -158,7 +178,9 @@ fn sync(c: &mut Criterion) {
                     let mut query = world.query::<&mut GlobalTransform>();
                     for (i, mut t) in query.iter_mut(world).enumerate() {
                         if i % (e / moved) == (frame as usize) % (e / moved) {
-                            *t = GlobalTransform::from_translation(t.translation() + Vec3::splat(0.01));
+                            *t = GlobalTransform::from_translation(
+                                t.translation() + Vec3::splat(0.01),
+                            );
                         }
                     }
                     let start = Instant::now();

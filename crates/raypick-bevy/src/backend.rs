@@ -63,7 +63,13 @@ pub fn update_hits(
             .iter()
             .map(|(entity, hit)| {
                 let normal = surface_normal(scene, hit);
-                let data = HitData::new_with_extra(ray_id.camera, hit.t, Some(hit.point), Some(normal), *hit);
+                let data = HitData::new_with_extra(
+                    ray_id.camera,
+                    hit.t,
+                    Some(hit.point),
+                    Some(normal),
+                    *hit,
+                );
                 (*entity, data)
             })
             .collect();

@@ -28,7 +28,9 @@ pub fn surface_normal(scene: &Scene, hit: &Hit) -> Vec3 {
         return flat;
     };
     let mesh = model.mesh();
-    let (Some(normals), Some(&[a, b, c])) = (mesh.normals(), mesh.triangles().get(hit.triangle as usize)) else {
+    let (Some(normals), Some(&[a, b, c])) =
+        (mesh.normals(), mesh.triangles().get(hit.triangle as usize))
+    else {
         return flat;
     };
     let [na, nb, nc] = [a, b, c].map(|i| normals[i as usize]);

@@ -94,7 +94,14 @@ impl<'a> RaypickRayCastSettings<'a> {
 pub struct RaypickRayCast<'w, 's> {
     scene: Res<'w, RaypickScene>,
     settings: Res<'w, RaypickSettings>,
-    visibility: Query<'w, 's, (Option<&'static InheritedVisibility>, Option<&'static ViewVisibility>)>,
+    visibility: Query<
+        'w,
+        's,
+        (
+            Option<&'static InheritedVisibility>,
+            Option<&'static ViewVisibility>,
+        ),
+    >,
     output: Local<'s, Vec<(Entity, Hit)>>,
 }
 
@@ -112,7 +119,10 @@ impl RaypickRayCast<'_, '_> {
             return &self.output;
         };
         let scene = self.scene.scene();
-        let (Some(entity), Some(hit)) = (self.scene.entity(first.instance), scene.complete_hit(&first)) else {
+        let (Some(entity), Some(hit)) = (
+            self.scene.entity(first.instance),
+            scene.complete_hit(&first),
+        ) else {
             return &self.output;
         };
         let mut output = vec![(entity, hit)];
@@ -136,7 +146,11 @@ impl RaypickRayCast<'_, '_> {
     }
 
     /// The nearest hit, whatever the early-exit test says: one traversal.
-    pub fn closest(&mut self, ray: Ray3d, settings: &RaypickRayCastSettings) -> Option<(Entity, Hit)> {
+    pub fn closest(
+        &mut self,
+        ray: Ray3d,
+        settings: &RaypickRayCastSettings,
+    ) -> Option<(Entity, Hit)> {
         let ray = Ray::new(ray.origin, *ray.direction);
         let hit = self.nearest(&ray, settings, 0.0)?;
         let entity = self.scene.entity(hit.instance)?;
@@ -147,7 +161,11 @@ impl RaypickRayCast<'_, '_> {
     /// where the ray enters and leaves it), up to and including the first
     /// hit whose entity passes the early-exit test: the layers under the
     /// cursor for select-cycling.
-    pub fn cast_ray_all(&mut self, ray: Ray3d, settings: &RaypickRayCastSettings) -> &[(Entity, Hit)] {
+    pub fn cast_ray_all(
+        &mut self,
+        ray: Ray3d,
+        settings: &RaypickRayCastSettings,
+    ) -> &[(Entity, Hit)] {
         let ray = Ray::new(ray.origin, *ray.direction);
         let mut output = Vec::new();
         for hit in self.all_hits(&ray, settings, 0.0) {
@@ -170,7 +188,12 @@ impl RaypickRayCast<'_, '_> {
 
     /// Whether the instance's entity passes the settings' visibility mode
     /// and filter.
-    fn accepts(&self, id: InstanceId, mode: RayCastVisibility, keep: &(dyn Fn(Entity) -> bool + Sync)) -> bool {
+    fn accepts(
+        &self,
+        id: InstanceId,
+        mode: RayCastVisibility,
+        keep: &(dyn Fn(Entity) -> bool + Sync),
+    ) -> bool {
         self.scene
             .entity(id)
             .is_some_and(|e| self.is_visible(e, mode) && keep(e))

@@ -286,7 +286,14 @@ pub fn sync_scene(
     }
     for entity in removed_backfaces.read() {
         if let Ok((mesh, transform, both_faces)) = current.get(entity) {
-            state.update_entity(entity, mesh.id(), transform, both_faces, &meshes, &transforms);
+            state.update_entity(
+                entity,
+                mesh.id(),
+                transform,
+                both_faces,
+                &meshes,
+                &transforms,
+            );
         }
     }
     let mut edited = HashSet::new();
@@ -306,6 +313,13 @@ pub fn sync_scene(
     }
     state.mesh_events = cursor;
     for (entity, mesh, transform, both_faces) in &changed {
-        state.update_entity(entity, mesh.id(), transform, both_faces, &meshes, &transforms);
+        state.update_entity(
+            entity,
+            mesh.id(),
+            transform,
+            both_faces,
+            &meshes,
+            &transforms,
+        );
     }
 }

@@ -11,7 +11,9 @@ use bevy_picking::backend::{HitData, PointerHits};
 use bevy_picking::events::PointerClick;
 use bevy_picking::hover::HoverMap;
 use bevy_picking::mesh_picking::{MeshPickingCamera, MeshPickingPlugin, MeshPickingSettings};
-use bevy_picking::pointer::{Location, PointerAction, PointerButton, PointerId, PointerInput, PointerLocation};
+use bevy_picking::pointer::{
+    Location, PointerAction, PointerButton, PointerId, PointerInput, PointerLocation,
+};
 use bevy_picking::{InteractionPlugin, Pickable};
 use bevy_shape::Ray3d;
 use bevy_transform::components::Transform;
@@ -58,10 +60,19 @@ fn pointer_hits_equal_those_of_bevys_backend() {
     let mut app = app();
     app.add_plugins(MeshPickingPlugin);
     let mut rng = Rng::new(2121);
-    let meshes: Vec<_> = shapes().into_iter().map(|m| add_mesh(&mut app, m)).collect();
+    let meshes: Vec<_> = shapes()
+        .into_iter()
+        .map(|m| add_mesh(&mut app, m))
+        .collect();
     let camera = app
         .world_mut()
-        .spawn((Camera { order: 3, ..Default::default() }, RenderLayers::from_layers(&[0, 2])))
+        .spawn((
+            Camera {
+                order: 3,
+                ..Default::default()
+            },
+            RenderLayers::from_layers(&[0, 2]),
+        ))
         .id();
     let mut entities = Vec::new();
     for i in 0..80 {
@@ -93,15 +104,22 @@ fn pointer_hits_equal_those_of_bevys_backend() {
     let mut compared = 0;
     for frame in 0..12 {
         if frame == 6 {
-            app.world_mut().resource_mut::<MeshPickingSettings>().require_markers = true;
+            app.world_mut()
+                .resource_mut::<MeshPickingSettings>()
+                .require_markers = true;
             app.world_mut().entity_mut(camera).insert(MeshPickingCamera);
             for &e in entities.iter().step_by(2) {
-                app.world_mut().entity_mut(e).insert_if_new(Pickable::default());
+                app.world_mut()
+                    .entity_mut(e)
+                    .insert_if_new(Pickable::default());
             }
         }
         let mut map = RayMap::default();
         for p in 0..20 {
-            map.map.insert(RayId::new(camera, PointerId::Touch(p)), random_ray(&mut rng));
+            map.map.insert(
+                RayId::new(camera, PointerId::Touch(p)),
+                random_ray(&mut rng),
+            );
         }
         app.insert_resource(map);
         app.update();
@@ -111,7 +129,11 @@ fn pointer_hits_equal_those_of_bevys_backend() {
             assert_eq!((b.pointer, b.order), (o.pointer, o.order));
             assert_eq!(o.order, 3.0);
             assert!(o.picks.iter().all(|(_, d)| d.camera == camera));
-            assert_same(&seen(&b.picks), &seen(&o.picks), &format!("frame {frame} {:?}", b.pointer));
+            assert_same(
+                &seen(&b.picks),
+                &seen(&o.picks),
+                &format!("frame {frame} {:?}", b.pointer),
+            );
             compared += o.picks.len();
         }
     }
@@ -130,7 +152,10 @@ fn hover_and_click_reach_the_entity_under_the_pointer() {
     let target = spawn(&mut app, &cube, Transform::from_xyz(0.0, 0.0, -5.0));
     let camera = app.world_mut().spawn(Camera::default()).id();
     let location = Location {
-        target: NormalizedRenderTarget::None { width: 2, height: 2 },
+        target: NormalizedRenderTarget::None {
+            width: 2,
+            height: 2,
+        },
         position: Vec2::ONE,
     };
     app.world_mut()
@@ -142,14 +167,24 @@ fn hover_and_click_reach_the_entity_under_the_pointer() {
     app.update();
     app.update();
     let hovered = |app: &bevy_app::App| {
-        app.world().resource::<HoverMap>().get(&PointerId::Mouse).is_some_and(|m| m.contains_key(&target))
+        app.world()
+            .resource::<HoverMap>()
+            .get(&PointerId::Mouse)
+            .is_some_and(|m| m.contains_key(&target))
     };
     assert!(hovered(&app), "the cube is hovered");
 
-    for action in [PointerAction::Press(PointerButton::Primary), PointerAction::Release(PointerButton::Primary)] {
+    for action in [
+        PointerAction::Press(PointerButton::Primary),
+        PointerAction::Release(PointerButton::Primary),
+    ] {
         app.world_mut()
             .resource_mut::<Messages<PointerInput>>()
-            .write(PointerInput::new(PointerId::Mouse, location.clone(), action));
+            .write(PointerInput::new(
+                PointerId::Mouse,
+                location.clone(),
+                action,
+            ));
         app.update();
     }
     let clicks: Vec<PointerClick> = app
@@ -166,8 +201,13 @@ fn hover_and_click_reach_the_entity_under_the_pointer() {
     assert!((hit.point - Vec3::new(0.1, 0.2, -4.75)).length() < 1e-5);
     assert!((clicks[0].hit.normal.unwrap() - Vec3::Z).length() < 1e-6);
 
-    app.world_mut().entity_mut(target).insert(Transform::from_xyz(10.0, 0.0, -5.0));
+    app.world_mut()
+        .entity_mut(target)
+        .insert(Transform::from_xyz(10.0, 0.0, -5.0));
     app.update();
     app.update();
-    assert!(!hovered(&app), "the moved cube is no longer under the pointer");
+    assert!(
+        !hovered(&app),
+        "the moved cube is no longer under the pointer"
+    );
 }

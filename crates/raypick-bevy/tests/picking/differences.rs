@@ -15,9 +15,12 @@ use raypick_eval::oracle::{oracle_all, world_corners, OracleHit};
 use crate::support::*;
 
 fn triangles(positions: Vec<[f32; 3]>, indices: Vec<u32>) -> Mesh {
-    Mesh::new(PrimitiveTopology::TriangleList, RenderAssetUsages::default())
-        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, positions)
-        .with_inserted_indices(Indices::U32(indices))
+    Mesh::new(
+        PrimitiveTopology::TriangleList,
+        RenderAssetUsages::default(),
+    )
+    .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, positions)
+    .with_inserted_indices(Indices::U32(indices))
 }
 
 /// The oracle's hits of `ray` on the app's raypick scene, both faces.
@@ -39,18 +42,32 @@ fn small_meshes_bevy_never_hits_are_hit_where_the_oracle_hits() {
     for (size, scale) in [(1e-4f32, 1.0f32), (1e-4, 1e4)] {
         let mut app = app();
         let cube = bevy_shape::Cuboid::from_length(2.0 * size);
-        let mesh = add_mesh(&mut app, bevy_mesh::MeshBuilder::build(&bevy_mesh::Meshable::mesh(&cube)));
+        let mesh = add_mesh(
+            &mut app,
+            bevy_mesh::MeshBuilder::build(&bevy_mesh::Meshable::mesh(&cube)),
+        );
         let e = spawn(&mut app, &mesh, Transform::from_scale(Vec3::splat(scale)));
         app.update();
         let world_size = size * scale;
         let ray = Ray3d::new(Vec3::new(0.3, 0.4, 5.0) * world_size, Dir3::NEG_Z);
         let (bevy, ours, _) = cast_both(&mut app, ray, RayCastVisibility::Any, false);
-        assert!(bevy.is_empty(), "size {size} scale {scale}: Bevy misses the box");
+        assert!(
+            bevy.is_empty(),
+            "size {size} scale {scale}: Bevy misses the box"
+        );
         let truth = oracle(&app, ray);
-        let first = truth.iter().find(|h| h.front_face).expect("the oracle hits the box");
+        let first = truth
+            .iter()
+            .find(|h| h.front_face)
+            .expect("the oracle hits the box");
         assert_eq!(ours.len(), 1);
         assert_eq!(ours[0].entity, e);
-        assert!(((ours[0].depth as f64 - first.t) / first.t).abs() < 1e-5, "t {} vs {}", ours[0].depth, first.t);
+        assert!(
+            ((ours[0].depth as f64 - first.t) / first.t).abs() < 1e-5,
+            "t {} vs {}",
+            ours[0].depth,
+            first.t
+        );
         assert!((first.t - 4.0 * world_size as f64).abs() < 1e-5 * first.t);
     }
 }
@@ -66,16 +83,30 @@ fn small_meshes_bevy_never_hits_are_hit_where_the_oracle_hits() {
 fn mirrored_meshes_are_culled_by_their_world_winding() {
     let mut app = app();
     let mesh = add_mesh(&mut app, shapes().remove(1));
-    let e = spawn(&mut app, &mesh, Transform::from_scale(Vec3::new(-1.0, 1.0, 1.0)));
+    let e = spawn(
+        &mut app,
+        &mesh,
+        Transform::from_scale(Vec3::new(-1.0, 1.0, 1.0)),
+    );
     app.update();
     let ray = Ray3d::new(Vec3::new(0.1, 0.2, 10.0), Dir3::NEG_Z);
     let (bevy, ours, _) = cast_both(&mut app, ray, RayCastVisibility::Any, false);
     let truth = oracle(&app, ray);
     assert_eq!(truth.len(), 2, "in and out");
-    assert!(!truth[0].front_face && truth[1].front_face, "the outside faces away");
+    assert!(
+        !truth[0].front_face && truth[1].front_face,
+        "the outside faces away"
+    );
     assert_eq!((bevy[0].entity, ours[0].entity), (e, e));
-    assert!((bevy[0].depth - 9.75).abs() < 1e-5, "Bevy: the near side, {}", bevy[0].depth);
-    assert!((ours[0].depth as f64 - truth[1].t).abs() < 1e-5, "raypick: the first front face");
+    assert!(
+        (bevy[0].depth - 9.75).abs() < 1e-5,
+        "Bevy: the near side, {}",
+        bevy[0].depth
+    );
+    assert!(
+        (ours[0].depth as f64 - truth[1].t).abs() < 1e-5,
+        "raypick: the first front face"
+    );
     assert!((truth[1].t - 10.25).abs() < 1e-9);
 
     app.world_mut().entity_mut(e).insert(RayCastBackfaces);
@@ -92,9 +123,16 @@ fn mirrored_meshes_are_culled_by_their_world_winding() {
 #[test]
 fn normals_under_non_uniform_scale_stay_perpendicular_to_the_surface() {
     let mut app = app();
-    let n = [std::f32::consts::FRAC_1_SQRT_2, std::f32::consts::FRAC_1_SQRT_2, 0.0];
-    let mesh = triangles(vec![[1.0, 0.0, -1.0], [0.0, 1.0, -1.0], [0.5, 0.5, 1.0]], vec![0, 1, 2])
-        .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, vec![n; 3]);
+    let n = [
+        std::f32::consts::FRAC_1_SQRT_2,
+        std::f32::consts::FRAC_1_SQRT_2,
+        0.0,
+    ];
+    let mesh = triangles(
+        vec![[1.0, 0.0, -1.0], [0.0, 1.0, -1.0], [0.5, 0.5, 1.0]],
+        vec![0, 1, 2],
+    )
+    .with_inserted_attribute(Mesh::ATTRIBUTE_NORMAL, vec![n; 3]);
     let mesh = add_mesh(&mut app, mesh);
     let e = spawn(
         &mut app,
@@ -114,8 +152,16 @@ fn normals_under_non_uniform_scale_stay_perpendicular_to_the_surface() {
     let [a, b, c] = world_corners(scene, instance, 0);
     let truth: DVec3 = (b - a).cross(c - a).normalize();
     let angle = |v: Vec3| v.as_dvec3().normalize().dot(truth).clamp(-1.0, 1.0).acos();
-    assert!(angle(ours[0].normal) < 1e-6, "raypick {}", angle(ours[0].normal));
-    assert!(angle(bevy[0].normal) > 0.5, "Bevy {}", angle(bevy[0].normal));
+    assert!(
+        angle(ours[0].normal) < 1e-6,
+        "raypick {}",
+        angle(ours[0].normal)
+    );
+    assert!(
+        angle(bevy[0].normal) > 0.5,
+        "Bevy {}",
+        angle(bevy[0].normal)
+    );
 }
 
 /// Bad meshes are refused with a typed error and never hit, without a
@@ -126,13 +172,25 @@ fn normals_under_non_uniform_scale_stay_perpendicular_to_the_surface() {
 #[test]
 fn bad_meshes_are_refused_and_never_hit() {
     let strip = Mesh::new(PrimitiveTopology::LineStrip, RenderAssetUsages::default())
-        .with_inserted_attribute(Mesh::ATTRIBUTE_POSITION, vec![[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0]]);
-    assert!(matches!(to_raypick_mesh(&strip), Err(ConvertError::Topology(PrimitiveTopology::LineStrip))));
+        .with_inserted_attribute(
+            Mesh::ATTRIBUTE_POSITION,
+            vec![[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0]],
+        );
+    assert!(matches!(
+        to_raypick_mesh(&strip),
+        Err(ConvertError::Topology(PrimitiveTopology::LineStrip))
+    ));
     let corners = vec![[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [0.0, 1.0, 0.0]];
     let out_of_range = triangles(corners.clone(), vec![0, 1, 2, 0, 1, 7]);
-    assert!(matches!(to_raypick_mesh(&out_of_range), Err(ConvertError::Mesh(_))));
+    assert!(matches!(
+        to_raypick_mesh(&out_of_range),
+        Err(ConvertError::Mesh(_))
+    ));
     let ragged = triangles(corners, vec![0, 1, 2, 0]);
-    assert!(matches!(to_raypick_mesh(&ragged), Err(ConvertError::Mesh(_))));
+    assert!(matches!(
+        to_raypick_mesh(&ragged),
+        Err(ConvertError::Mesh(_))
+    ));
 
     let mut app = app();
     let ray = Ray3d::new(Vec3::new(0.0, 0.0, 5.0), Dir3::NEG_Z);

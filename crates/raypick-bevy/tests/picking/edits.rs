@@ -48,7 +48,10 @@ const EDITS: [Edit; 10] = [
 fn seeded_edits_never_leave_a_stale_hit() {
     let mut rng = Rng::new(2117);
     let mut app = app();
-    let mut meshes: Vec<_> = shapes().into_iter().map(|m| add_mesh(&mut app, m)).collect();
+    let mut meshes: Vec<_> = shapes()
+        .into_iter()
+        .map(|m| add_mesh(&mut app, m))
+        .collect();
     let mut live: Vec<Entity> = (0..40)
         .map(|i| spawn(&mut app, &meshes[i % 3], random_placement(&mut rng)))
         .collect();
@@ -69,7 +72,9 @@ fn seeded_edits_never_leave_a_stale_hit() {
                     app.world_mut().despawn(live.swap_remove(pick));
                 }
                 Edit::Move if !live.is_empty() => {
-                    app.world_mut().entity_mut(live[pick]).insert(random_placement(&mut rng));
+                    app.world_mut()
+                        .entity_mut(live[pick])
+                        .insert(random_placement(&mut rng));
                 }
                 Edit::RemoveMesh if !live.is_empty() => {
                     app.world_mut().entity_mut(live[pick]).remove::<Mesh3d>();
@@ -81,7 +86,9 @@ fn seeded_edits_never_leave_a_stale_hit() {
                 Edit::EditAsset => {
                     let id = meshes[rng.below(meshes.len())].id();
                     let s = rng.range(0.6, 1.6);
-                    if let Some(mut mesh) = app.world_mut().resource_mut::<Assets<Mesh>>().get_mut(id) {
+                    if let Some(mut mesh) =
+                        app.world_mut().resource_mut::<Assets<Mesh>>().get_mut(id)
+                    {
                         if let Some(VertexAttributeValues::Float32x3(p)) =
                             mesh.attribute_mut(Mesh::ATTRIBUTE_POSITION)
                         {
@@ -91,17 +98,23 @@ fn seeded_edits_never_leave_a_stale_hit() {
                 }
                 Edit::RemoveAsset if meshes.len() > 1 => {
                     let handle = meshes.swap_remove(rng.below(meshes.len()));
-                    app.world_mut().resource_mut::<Assets<Mesh>>().remove(&handle);
+                    app.world_mut()
+                        .resource_mut::<Assets<Mesh>>()
+                        .remove(&handle);
                 }
                 Edit::AddAsset => {
                     let mesh = shapes().swap_remove(rng.below(3));
                     meshes.push(add_mesh(&mut app, mesh));
                 }
                 Edit::Hide if !live.is_empty() => {
-                    app.world_mut().entity_mut(live[pick]).insert(ViewVisibility::HIDDEN);
+                    app.world_mut()
+                        .entity_mut(live[pick])
+                        .insert(ViewVisibility::HIDDEN);
                 }
                 Edit::Show if !live.is_empty() => {
-                    app.world_mut().entity_mut(live[pick]).insert(ViewVisibility::VISIBLE);
+                    app.world_mut()
+                        .entity_mut(live[pick])
+                        .insert(ViewVisibility::VISIBLE);
                 }
                 _ => {}
             }
@@ -110,7 +123,8 @@ fn seeded_edits_never_leave_a_stale_hit() {
         for r in 0..60 {
             let ray = random_ray(&mut rng);
             for every in [false, true] {
-                let (bevy, ours, _) = cast_both(&mut app, ray, RayCastVisibility::VisibleInView, every);
+                let (bevy, ours, _) =
+                    cast_both(&mut app, ray, RayCastVisibility::VisibleInView, every);
                 assert_same(&bevy, &ours, &format!("frame {frame} ray {r}"));
                 for hit in &ours {
                     let e = app.world().entity(hit.entity);
@@ -121,7 +135,10 @@ fn seeded_edits_never_leave_a_stale_hit() {
             }
         }
     }
-    assert!(counts.iter().all(|&c| c > 10), "every edit often: {counts:?}");
+    assert!(
+        counts.iter().all(|&c| c > 10),
+        "every edit often: {counts:?}"
+    );
     assert!(hits > 1500, "{hits} hits compared");
 }
 
@@ -135,10 +152,18 @@ fn a_moved_entity_is_hit_where_it_went() {
     app.update();
     let at = |x: f32| {
         // Off the sphere's vertices (one is at its +z pole of the equator).
-        bevy_shape::Ray3d::new(bevy_math::Vec3::new(x + 0.13, 0.07, 10.0), bevy_math::Dir3::NEG_Z)
+        bevy_shape::Ray3d::new(
+            bevy_math::Vec3::new(x + 0.13, 0.07, 10.0),
+            bevy_math::Dir3::NEG_Z,
+        )
     };
-    assert_eq!(cast_both(&mut app, at(0.0), RayCastVisibility::Any, false).1[0].entity, e);
-    app.world_mut().entity_mut(e).insert(Transform::from_xyz(5.0, 0.0, 0.0));
+    assert_eq!(
+        cast_both(&mut app, at(0.0), RayCastVisibility::Any, false).1[0].entity,
+        e
+    );
+    app.world_mut()
+        .entity_mut(e)
+        .insert(Transform::from_xyz(5.0, 0.0, 0.0));
     app.update();
     let (bevy, ours, _) = cast_both(&mut app, at(0.0), RayCastVisibility::Any, false);
     assert!(bevy.is_empty() && ours.is_empty(), "nothing where it was");

@@ -18,9 +18,16 @@ fn seeded_worlds_hit_as_bevy_does() {
     for seed in 0..3 {
         let mut rng = Rng::new(2100 + seed);
         let mut app = app();
-        let meshes: Vec<_> = shapes().into_iter().map(|m| add_mesh(&mut app, m)).collect();
+        let meshes: Vec<_> = shapes()
+            .into_iter()
+            .map(|m| add_mesh(&mut app, m))
+            .collect();
         for i in 0..60 {
-            let e = spawn(&mut app, &meshes[i % meshes.len()], random_placement(&mut rng));
+            let e = spawn(
+                &mut app,
+                &meshes[i % meshes.len()],
+                random_placement(&mut rng),
+            );
             if i % 3 == 1 {
                 app.world_mut().entity_mut(e).insert(RayCastBackfaces);
             }
@@ -29,7 +36,8 @@ fn seeded_worlds_hit_as_bevy_does() {
         for r in 0..400 {
             let ray = random_ray(&mut rng);
             for every in [false, true] {
-                let (bevy, ours, _) = cast_both(&mut app, ray, RayCastVisibility::VisibleInView, every);
+                let (bevy, ours, _) =
+                    cast_both(&mut app, ray, RayCastVisibility::VisibleInView, every);
                 assert_same(&bevy, &ours, &format!("seed {seed} ray {r} every {every}"));
                 hits += usize::from(!ours.is_empty());
                 multi += usize::from(ours.len() > 1);
@@ -57,7 +65,9 @@ fn visibility_modes_skip_what_bevy_skips() {
     app.world_mut()
         .entity_mut(hidden)
         .insert((InheritedVisibility::HIDDEN, ViewVisibility::HIDDEN));
-    app.world_mut().entity_mut(out_of_view).insert(ViewVisibility::HIDDEN);
+    app.world_mut()
+        .entity_mut(out_of_view)
+        .insert(ViewVisibility::HIDDEN);
     app.update();
     let ray = bevy_shape::Ray3d::new(bevy_math::Vec3::new(0.1, 0.2, 10.0), bevy_math::Dir3::NEG_Z);
     for (mode, first) in [

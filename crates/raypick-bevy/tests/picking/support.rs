@@ -8,7 +8,9 @@ use bevy_ecs::prelude::*;
 use bevy_ecs::system::RunSystemOnce;
 use bevy_math::{Dir3, Quat, Vec3};
 use bevy_mesh::{Mesh, Mesh3d, MeshBuilder, Meshable};
-use bevy_picking::mesh_picking::ray_cast::{MeshRayCast, MeshRayCastSettings, RayCastVisibility, RayMeshHit};
+use bevy_picking::mesh_picking::ray_cast::{
+    MeshRayCast, MeshRayCastSettings, RayCastVisibility, RayMeshHit,
+};
 use bevy_picking::{PickingPlugin, PickingSettings};
 use bevy_shape::{Cuboid, Ray3d, Sphere, Torus};
 use bevy_transform::components::{GlobalTransform, Transform};
@@ -95,7 +97,11 @@ pub fn cast_both(
             let bevy_settings = MeshRayCastSettings::default()
                 .with_visibility(visibility)
                 .with_early_exit_test(&exit);
-            let theirs: Vec<Seen> = bevy.cast_ray(ray, &bevy_settings).iter().map(from_bevy).collect();
+            let theirs: Vec<Seen> = bevy
+                .cast_ray(ray, &bevy_settings)
+                .iter()
+                .map(from_bevy)
+                .collect();
             let settings = RaypickRayCastSettings::default()
                 .with_visibility(visibility)
                 .with_early_exit_test(&exit);
@@ -125,7 +131,12 @@ pub fn assert_same(bevy: &[Seen], ours: &[Seen], what: &str) {
     assert_eq!(ids(bevy), ids(ours), "{what}: entities and triangles");
     for (b, o) in bevy.iter().zip(ours) {
         let scale = b.depth.abs().max(1.0);
-        assert!((b.depth - o.depth).abs() <= 1e-5 * scale, "{what}: depth {} vs {}", b.depth, o.depth);
+        assert!(
+            (b.depth - o.depth).abs() <= 1e-5 * scale,
+            "{what}: depth {} vs {}",
+            b.depth,
+            o.depth
+        );
         assert!(
             (b.position - o.position).length() <= 1e-5 * scale,
             "{what}: position {} vs {}",
@@ -152,7 +163,11 @@ pub fn shapes() -> Vec<Mesh> {
     vec![
         Sphere::new(1.0).mesh().uv(16, 12),
         Cuboid::new(1.5, 1.0, 0.5).mesh().build(),
-        Torus::new(0.5, 1.0).mesh().minor_resolution(8).major_resolution(16).build(),
+        Torus::new(0.5, 1.0)
+            .mesh()
+            .minor_resolution(8)
+            .major_resolution(16)
+            .build(),
     ]
 }
 
@@ -170,5 +185,8 @@ pub fn random_placement(rng: &mut Rng) -> Transform {
 pub fn random_ray(rng: &mut Rng) -> Ray3d {
     let origin = rng.unit_vec3() * 30.0;
     let target = rng.vec3(-8.0, 8.0);
-    Ray3d::new(origin, Dir3::new(target - origin).expect("not at the target"))
+    Ray3d::new(
+        origin,
+        Dir3::new(target - origin).expect("not at the target"),
+    )
 }

@@ -168,21 +168,27 @@ fn refits_keep_every_lane_holding_its_instances() {
 /// A replaced model is what every instance of it hits from then on: after
 /// the swap, seeded rays hit exactly as in a scene built with the new
 /// model from the start (the oracle), grown instances stay in their
-/// lanes, the old model's geometry is gone, and an unknown id is refused
+/// lanes of the refitted top level, the old model's geometry is gone, and an unknown id is refused
 /// with the scene unchanged.
 #[test]
 fn replaced_models_are_hit_as_if_built_with_them() {
     let small = Mesh::new(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
     let big = Mesh::new(
-        vec![Vec3::splat(-2.0), Vec3::new(3.0, -2.0, 0.0), Vec3::new(-2.0, 3.0, 0.0)],
+        vec![
+            Vec3::splat(-2.0),
+            Vec3::new(3.0, -2.0, 0.0),
+            Vec3::new(-2.0, 3.0, 0.0),
+        ],
         vec![[0, 1, 2]],
     )
     .unwrap();
     let place = |scene: &mut Scene, m: ModelId| {
         let mut rng = raypick_eval::rng::Rng::new(21);
-        for _ in 0..200 {
+        for _ in 0..40 {
             let p = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 40.0;
-            scene.add_instance(m, Affine3A::from_translation(p)).unwrap();
+            scene
+                .add_instance(m, Affine3A::from_translation(p))
+                .unwrap();
         }
     };
     let mut edited = Scene::new();
@@ -195,8 +201,13 @@ fn replaced_models_are_hit_as_if_built_with_them() {
     let m2 = oracle.add_model(Model::new(big));
     place(&mut oracle, m2);
 
-    let old = edited.replace_model(m, Model::new(edited.models[other.0 as usize].mesh().clone()));
+    let old = edited.replace_model(
+        m,
+        Model::new(edited.models[other.0 as usize].mesh().clone()),
+    );
     assert_eq!(old.unwrap().mesh().triangles().len(), 1);
+    // Forty refits do not wear the tree: it is refitted, not dropped.
+    assert!(edited.top.get().is_some(), "refitted in place");
     lanes_hold_their_instances(&edited).unwrap();
 
     let mut rng = raypick_eval::rng::Rng::new(7);
@@ -210,10 +221,12 @@ fn replaced_models_are_hit_as_if_built_with_them() {
         assert_eq!(got, want, "ray from {o}");
         hits += got.is_some() as usize;
     }
-    assert!(hits > 500, "{hits} hits: the big triangles must be seen");
+    assert!(hits > 200, "{hits} hits: the big triangles must be seen");
 
     assert_eq!(
-        edited.replace_model(ModelId(9), Model::new(edited.models[0].mesh().clone())).err(),
+        edited
+            .replace_model(ModelId(9), Model::new(edited.models[0].mesh().clone()))
+            .err(),
         Some(SceneError::UnknownModel(ModelId(9)))
     );
     assert_eq!(edited.models().len(), 2);
