@@ -26,6 +26,8 @@
 //! # let _ = PickingPlugin;
 //! ```
 
+#![warn(missing_docs)]
+
 mod backend;
 mod convert;
 mod normal;
