@@ -55,7 +55,7 @@ fn world(mesh: Mesh, places: &[Vec3], ray: Ray3d) -> App {
         is_window_picking_enabled: false,
         ..Default::default()
     });
-    let aabb = mesh.compute_aabb().expect("bounds");
+    let aabb = mesh.get_aabb().expect("bounds");
     let handle = app.world_mut().resource_mut::<Assets<Mesh>>().add(mesh);
     for &p in places {
         let t = Transform::from_translation(p);

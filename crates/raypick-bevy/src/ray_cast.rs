@@ -214,7 +214,7 @@ impl RaypickRayCast<'_, '_> {
                     .with_filter(&filter);
                 scene.cast_ray_bare(ray, &query)
             })
-            .min_by(|a, b| order(a, b))
+            .min_by(order)
     }
 
     /// Every hit at `t ≥ t_min` of the entities that pass the settings,

@@ -249,6 +249,14 @@ impl RaypickScene {
     }
 }
 
+/// Entities whose instance may need an edit: a new or swapped mesh, a
+/// move, `RayCastBackfaces` added.
+type Edited = Or<(
+    Changed<Mesh3d>,
+    Changed<GlobalTransform>,
+    Added<RayCastBackfaces>,
+)>;
+
 /// Brings [`RaypickScene`] up to date with the world: entities and
 /// components removed, mesh assets added, edited or removed, entities
 /// added or moved, [`RayCastBackfaces`] added or removed.
@@ -264,14 +272,7 @@ pub fn sync_scene(
     mut state: ResMut<RaypickScene>,
     meshes: Res<Assets<Mesh>>,
     mesh_events: Res<Messages<AssetEvent<Mesh>>>,
-    changed: Query<
-        (Entity, &Mesh3d, &GlobalTransform, Has<RayCastBackfaces>),
-        Or<(
-            Changed<Mesh3d>,
-            Changed<GlobalTransform>,
-            Added<RayCastBackfaces>,
-        )>,
-    >,
+    changed: Query<(Entity, &Mesh3d, &GlobalTransform, Has<RayCastBackfaces>), Edited>,
     current: Query<(&Mesh3d, &GlobalTransform, Has<RayCastBackfaces>)>,
     transforms: Query<&GlobalTransform, With<Mesh3d>>,
     mut removed_meshes: RemovedComponents<Mesh3d>,

@@ -19,7 +19,7 @@ enum Edit {
     Move,
     RemoveMesh,
     SwapMesh,
-    EditAsset,
+    ChangeAsset,
     RemoveAsset,
     AddAsset,
     Hide,
@@ -32,7 +32,7 @@ const EDITS: [Edit; 10] = [
     Edit::Move,
     Edit::RemoveMesh,
     Edit::SwapMesh,
-    Edit::EditAsset,
+    Edit::ChangeAsset,
     Edit::RemoveAsset,
     Edit::AddAsset,
     Edit::Hide,
@@ -83,7 +83,7 @@ fn seeded_edits_never_leave_a_stale_hit() {
                     let mesh = meshes[rng.below(meshes.len())].clone();
                     app.world_mut().entity_mut(live[pick]).insert(Mesh3d(mesh));
                 }
-                Edit::EditAsset => {
+                Edit::ChangeAsset => {
                     let id = meshes[rng.below(meshes.len())].id();
                     let s = rng.range(0.6, 1.6);
                     if let Some(mut mesh) =
