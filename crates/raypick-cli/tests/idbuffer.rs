@@ -2,23 +2,14 @@
 //! object as a ray pick (fields the method cannot give left out), and the
 //! false-colour picture.
 
-use std::process::{Command, Output};
+use std::process::Output;
+
+mod support;
+
+use support::json_of as json;
 
 fn raypick(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_raypick"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
-
-fn json(out: &Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let line = String::from_utf8_lossy(&out.stdout);
-    serde_json::from_str(line.trim()).unwrap_or_else(|e| panic!("{e}: {line}"))
+    support::raypick(args, "")
 }
 
 const CAMERA: [&str; 6] = [

@@ -3,7 +3,7 @@
 //! (`select` and `snap`) and against `cast_ray_all` deduplicated by hand
 //! (`--cycle`), and bad input as one line with a non-zero exit.
 
-use std::process::{Command, Output};
+use std::process::Output;
 
 use glam::{Vec2, Vec3};
 use raypick::select::{Feature, SnapSettings};
@@ -11,22 +11,12 @@ use raypick::{
     default_scene, Camera, Projection, RayCastSettings, Region, SelectMode, SelectSettings,
 };
 
-fn raypick(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_raypick"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
+mod support;
 
-fn json(out: &Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(text.lines().count(), 1, "one line: {text}");
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"))
+use support::json_of as json;
+
+fn raypick(args: &[&str]) -> Output {
+    support::raypick(args, "")
 }
 
 const CAMERA: [&str; 6] = [

@@ -44,7 +44,9 @@ pub fn json(line: &str) -> serde_json::Value {
 /// The one JSON line of a successful run.
 pub fn json_of(out: &Output) -> serde_json::Value {
     assert!(out.status.success(), "{}", stderr(out));
-    json(stdout(out).trim())
+    let text = stdout(out);
+    assert_eq!(text.lines().count(), 1, "one line: {text}");
+    json(text.trim())
 }
 
 /// Asserts `out` failed with exit code `code` and one line on standard
