@@ -13,6 +13,7 @@ use thiserror::Error;
 use super::polygon;
 use super::view::{clip_project, Accept, InstanceView, View};
 use crate::camera::Camera;
+use crate::model::Model;
 use crate::query::{Backfaces, InstanceFilter};
 use crate::scene::{InstanceId, Scene};
 
@@ -403,7 +404,15 @@ pub(crate) fn instance_touches(
     hit
 }
 
-fn touching_instances(view: &View, region: &Region) -> Vec<u32> {
+/// The instances in view (the region's rectangle and the near plane cull
+/// top-level boxes, with boxes proven inside the region marked so) whose
+/// model is not empty and that `selects` takes, in the order met. `selects`
+/// gets the instance, its model and the region's rectangle test.
+fn instances_where(
+    view: &View,
+    region: &Region,
+    mut selects: impl FnMut(&InstanceView<'_>, &Model, &dyn Fn(DVec2, DVec2) -> bool) -> bool,
+) -> Vec<u32> {
     let (lo, hi) = region.lo_hi();
     let mut found = Vec::new();
     let holds_rect = |a, b| region.holds_rect(a, b);
@@ -414,10 +423,7 @@ fn touching_instances(view: &View, region: &Region) -> Vec<u32> {
         |_| false,
         |inst| {
             let model = &view.scene.models[inst.instance.model.0 as usize];
-            let nonempty = !model.mesh().triangles().is_empty();
-            let inside =
-                nonempty && (inst.inside || view.box_inside(&inst, &model.aabb(), holds_rect));
-            if inside || instance_touches(view, &inst, region, lo, hi, |_| false).is_some() {
+            if !model.mesh().triangles().is_empty() && selects(&inst, model, &holds_rect) {
                 found.push(inst.index);
             }
             ControlFlow::Continue(())
@@ -426,57 +432,48 @@ fn touching_instances(view: &View, region: &Region) -> Vec<u32> {
     found
 }
 
-fn enclosed_instances(view: &View, region: &Region) -> Vec<u32> {
+fn touching_instances(view: &View, region: &Region) -> Vec<u32> {
     let (lo, hi) = region.lo_hi();
-    let mut found = Vec::new();
-    let holds_rect = |a, b| region.holds_rect(a, b);
-    let _ = view.for_each_instance(
-        lo,
-        hi,
-        Some(&holds_rect),
-        |_| false,
-        |inst| {
-            let model = &view.scene.models[inst.instance.model.0 as usize];
-            if model.mesh().triangles().is_empty() {
-                return ControlFlow::Continue(());
-            }
-            if inst.inside || view.box_inside(&inst, &model.aabb(), holds_rect) {
-                found.push(inst.index);
-                return ControlFlow::Continue(());
-            }
-            // Boxes wholly inside hold only triangles inside, all in front.
-            let seen = Cell::new(false);
-            let mut escaped = false;
-            let _ = view.for_each_triangle(
-                &inst,
-                |b| {
-                    if view.box_inside(&inst, b, holds_rect) {
-                        seen.set(true);
-                        false
-                    } else {
-                        true
-                    }
-                },
-                |t| {
-                    let corners = view.triangle(&inst, t).map(|p| inst.rows().local_corner(p));
-                    let (poly, n) = clip_project(corners, view.near);
-                    if n == 0 {
-                        return ControlFlow::Continue(());
-                    }
+    instances_where(view, region, |inst, model, holds_rect| {
+        inst.inside
+            || view.box_inside(inst, &model.aabb(), holds_rect)
+            || instance_touches(view, inst, region, lo, hi, |_| false).is_some()
+    })
+}
+
+fn enclosed_instances(view: &View, region: &Region) -> Vec<u32> {
+    instances_where(view, region, |inst, model, holds_rect| {
+        if inst.inside || view.box_inside(inst, &model.aabb(), holds_rect) {
+            return true;
+        }
+        // Boxes wholly inside hold only triangles inside, all in front.
+        let seen = Cell::new(false);
+        let mut escaped = false;
+        let _ = view.for_each_triangle(
+            inst,
+            |b| {
+                if view.box_inside(inst, b, holds_rect) {
                     seen.set(true);
-                    if region.holds(&poly[..n]) {
-                        ControlFlow::Continue(())
-                    } else {
-                        escaped = true;
-                        ControlFlow::Break(())
-                    }
-                },
-            );
-            if seen.get() && !escaped {
-                found.push(inst.index);
-            }
-            ControlFlow::Continue(())
-        },
-    );
-    found
+                    false
+                } else {
+                    true
+                }
+            },
+            |t| {
+                let corners = view.triangle(inst, t).map(|p| inst.rows().local_corner(p));
+                let (poly, n) = clip_project(corners, view.near);
+                if n == 0 {
+                    return ControlFlow::Continue(());
+                }
+                seen.set(true);
+                if region.holds(&poly[..n]) {
+                    ControlFlow::Continue(())
+                } else {
+                    escaped = true;
+                    ControlFlow::Break(())
+                }
+            },
+        );
+        seen.get() && !escaped
+    })
 }
