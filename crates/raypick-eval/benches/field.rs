@@ -131,28 +131,15 @@ fn bench_grid(c: &mut Criterion) {
             dt / both.max(1) as f64
         );
     }
-    let mut group = config(c, "field_grid");
-    group.bench_function(BenchmarkId::new("amanatides-woo", n), |b| {
-        b.iter(|| {
-            rays.iter()
-                .map(|r| {
-                    black_box(grid.first_filled(black_box(r), 0.0, f32::INFINITY)).is_some() as u32
-                })
-                .sum::<u32>()
-        })
-    });
-    for step in [0.5f32, 0.125] {
-        group.bench_function(BenchmarkId::new(format!("march-{step}"), n), |b| {
-            b.iter(|| {
-                rays.iter()
-                    .map(|r| {
-                        black_box(march_grid(&grid, black_box(r), step, t_end)).is_some() as u32
-                    })
-                    .sum::<u32>()
-            })
-        });
-    }
-    group.finish();
+    exact_and_marches(
+        c,
+        ("field_grid", "amanatides-woo", "march"),
+        n,
+        &rays,
+        |r| grid.first_filled(r, 0.0, f32::INFINITY).is_some() as u32 as f64,
+        [0.5, 0.125],
+        |r, step| march_grid(&grid, r, step, t_end).is_some() as u32 as f64,
+    );
 }
 
 fn bench_heightmap(c: &mut Criterion) {
@@ -193,26 +180,15 @@ fn bench_heightmap(c: &mut Criterion) {
             dt / both.max(1) as f64
         );
     }
-    let mut group = config(c, "field_heightmap");
-    group.bench_function(BenchmarkId::new("exact-pyramid", n), |b| {
-        b.iter(|| {
-            rays.iter()
-                .map(|r| black_box(map.cast(black_box(r), 0.0, t_end)).is_some() as u32)
-                .sum::<u32>()
-        })
-    });
-    for step in [0.5f32, 0.125] {
-        group.bench_function(BenchmarkId::new(format!("march-{step}"), n), |b| {
-            b.iter(|| {
-                rays.iter()
-                    .map(|r| {
-                        black_box(march_heightmap(&map, black_box(r), step, t_end)).is_some() as u32
-                    })
-                    .sum::<u32>()
-            })
-        });
-    }
-    group.finish();
+    exact_and_marches(
+        c,
+        ("field_heightmap", "exact-pyramid", "march"),
+        n,
+        &rays,
+        |r| map.cast(r, 0.0, t_end).is_some() as u32 as f64,
+        [0.5, 0.125],
+        |r, step| march_heightmap(&map, r, step, t_end).is_some() as u32 as f64,
+    );
 }
 
 fn bench_volume(c: &mut Criterion) {
@@ -237,19 +213,42 @@ fn bench_volume(c: &mut Criterion) {
             err / rays.len() as f64
         );
     }
-    let mut group = config(c, "field_volume");
-    group.bench_function(BenchmarkId::new("simpson-per-cell", n), |b| {
+    exact_and_marches(
+        c,
+        ("field_volume", "simpson-per-cell", "midpoint"),
+        n,
+        &rays,
+        |r| v.optical_depth(r, 0.0, t_end),
+        [1.0, 0.25],
+        |r, step| march_volume(&v, r, step, t_end),
+    );
+}
+
+/// One group `names.0`: the exact query (`names.1`) and the march
+/// (`names.2`) at each step, all over the same rays, each ray's answer
+/// summed as a number so that none is dropped unread.
+fn exact_and_marches(
+    c: &mut Criterion,
+    names: (&str, &str, &str),
+    n: u32,
+    rays: &[Ray],
+    exact: impl Fn(&Ray) -> f64,
+    steps: [f32; 2],
+    march: impl Fn(&Ray, f32) -> f64,
+) {
+    let mut group = config(c, names.0);
+    group.bench_function(BenchmarkId::new(names.1, n), |b| {
         b.iter(|| {
             rays.iter()
-                .map(|r| black_box(v.optical_depth(black_box(r), 0.0, t_end)))
+                .map(|r| black_box(exact(black_box(r))))
                 .sum::<f64>()
         })
     });
-    for step in [1.0f32, 0.25] {
-        group.bench_function(BenchmarkId::new(format!("midpoint-{step}"), n), |b| {
+    for step in steps {
+        group.bench_function(BenchmarkId::new(format!("{}-{step}", names.2), n), |b| {
             b.iter(|| {
                 rays.iter()
-                    .map(|r| black_box(march_volume(&v, black_box(r), step, t_end)))
+                    .map(|r| black_box(march(black_box(r), step)))
                     .sum::<f64>()
             })
         });
