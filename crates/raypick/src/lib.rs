@@ -33,8 +33,8 @@
 //! [`field`] casts rays through grids, heightmaps and volumes.
 //!
 //! Features: `obj` and `gltf` (loaders, on by default), `parallel` (rayon
-//! for [`Scene::cast_rays`]), `serde` (Serialize and Deserialize for hits,
-//! frames, ids and sources).
+//! for batches and [`Scene::commit`], and obvhs's parallel BVH build),
+//! `serde` (Serialize and Deserialize for hits, frames, ids and sources).
 #![warn(missing_docs)]
 
 /// The README's code blocks, compiled and run as doctests.
