@@ -2,6 +2,7 @@
 //! the benchmark workloads, the accuracy and tangent-accuracy experiments and
 //! their surfaces, the view-space baseline (the seed's first method), Intel
 //! Embree as a reference (feature `embree`) and the cross-check against it,
+//! tinybvh as a second reference (feature `tinybvh`),
 //! the f64 brute-force oracle the tests compare with, and the bench tables
 //! and charts. It uses only raypick's public API.
 #![warn(missing_docs)]
@@ -24,5 +25,7 @@ pub mod select_oracle;
 pub mod surfaces;
 pub mod tangent_accuracy;
 pub mod tangent_experiment;
+#[cfg(feature = "tinybvh")]
+pub mod tinybvh;
 pub mod view_space;
 pub mod workload;
