@@ -240,7 +240,47 @@ fn methods(w: &Workload) -> Vec<Method<'_>> {
             methods.extend(embree_methods(w, layout, names, tris));
         }
     }
+    // tinybvh is a single-mesh reference: one-instance scenes only.
+    #[cfg(feature = "tinybvh")]
+    if w.scene.instances().count() == 1 {
+        methods.extend(tinybvh_methods(w, tris));
+    }
     methods
+}
+
+/// tinybvh's answer as the same `RayHit` as raypick's bare pick (its best
+/// layout on this CPU, over the scene flattened to world space), and that
+/// answer completed into our full `Hit`. None when tinybvh cannot build the
+/// scene or this CPU runs none of its layouts.
+#[cfg(feature = "tinybvh")]
+fn tinybvh_methods(w: &Workload, tris: f64) -> Vec<Method<'_>> {
+    let Ok(tiny) = crate::tinybvh::TinyBvhScene::try_new(&w.scene) else {
+        return Vec::new();
+    };
+    let build_ms = tiny.build_time().as_secs_f64() * 1e3;
+    let bytes_per_triangle = tiny.bytes() as f64 / tris;
+    let tiny = std::rc::Rc::new(tiny);
+    let bare = tiny.clone();
+    vec![
+        Method {
+            name: "tinybvh",
+            pick: Box::new(move |r: &Ray| {
+                black_box(bare.cast_ray_bare(r, f32::INFINITY)).is_some()
+            }),
+            build_ms,
+            bytes_per_triangle,
+            brute_force: false,
+        },
+        Method {
+            name: "tinybvh-hit",
+            pick: Box::new(move |r: &Ray| {
+                black_box(tiny.cast_ray_hit(&w.scene, r, f32::INFINITY)).is_some()
+            }),
+            build_ms,
+            bytes_per_triangle,
+            brute_force: false,
+        },
+    ]
 }
 
 /// Embree's bare answer and that answer completed into the same `Hit` as
@@ -502,7 +542,18 @@ fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
         "\nLatencies are net of the harness's own cost per timed pick (a clock read and a call; an empty pick in the same rounds): {lo:.0}–{hi:.0} ns over the rungs.\n"
     );
     s += "\nThe view-space speedups are ratios of single-pick medians; the Embree ratios are of batch ns per ray, against Embree's faster layout per rung (flat or instanced): under 1, raypick is faster.\n";
-    s += "\n| instances | triangles/model | instanced triangles | rays | speedup over view-relative | speedup over view-naive | raypick-bare / embree | raypick-watertight / embree-hit |\n|---:|---:|---:|---|---:|---:|---:|---:|\n";
+    // tinybvh's columns only where it was measured (feature `tinybvh`).
+    let tiny = rows.iter().any(|r| r.method == "tinybvh");
+    #[cfg(feature = "tinybvh")]
+    if tiny {
+        s += &tinybvh_note();
+    }
+    s += "\n| instances | triangles/model | instanced triangles | rays | speedup over view-relative | speedup over view-naive | raypick-bare / embree | raypick-watertight / embree-hit |";
+    s += if tiny {
+        " raypick-bare / tinybvh | raypick-watertight / tinybvh-hit |\n|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|\n"
+    } else {
+        "\n|---:|---:|---:|---|---:|---:|---:|---:|\n"
+    };
     let mut rungs: Vec<(usize, usize, &str)> = rows
         .iter()
         .map(|r| (r.instances, r.triangles, r.rays))
@@ -525,7 +576,7 @@ fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
         };
         let base = median("raypick-watertight");
         s += &format!(
-            "| {i} | {t} | {} | {rays} | {} | {} | {} | {} |\n",
+            "| {i} | {t} | {} | {rays} | {} | {} | {} | {} |",
             i * t,
             ratio(median("view-relative"), base),
             ratio(median("view-naive"), base),
@@ -538,6 +589,14 @@ fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
                 faster(batch("embree-hit"), batch("embree-flat-hit"))
             )
         );
+        if tiny {
+            s += &format!(
+                " {} | {} |",
+                ratio(batch("raypick-bare"), batch("tinybvh")),
+                ratio(batch("raypick-watertight"), batch("tinybvh-hit"))
+            );
+        }
+        s += "\n";
     }
     s += "\n| instances | triangles/model | rays/s, 1 thread | rays/s, all threads | threads |\n|---:|---:|---:|---:|---:|\n";
     for t in throughput {
@@ -547,6 +606,17 @@ fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
         );
     }
     s
+}
+
+/// What the tinybvh rows measured: the layout this CPU ran.
+#[cfg(feature = "tinybvh")]
+fn tinybvh_note() -> String {
+    let layout = crate::tinybvh::TinyBvhLayout::best().map_or("no layout".into(), |l| {
+        format!("{} ({})", l.name(), l.isa())
+    });
+    format!(
+        "\ntinybvh 1.6.7 ran {layout} on the one-instance rungs, over the mesh moved to world space (one-thread build; bytes are its node and leaf data); its ratios are of batch ns per ray, measured in the same rounds.\n"
+    )
 }
 
 /// Latency against instanced triangles, log–log, one line per method.
