@@ -248,10 +248,12 @@ fn methods(w: &Workload) -> Vec<Method<'_>> {
     methods
 }
 
-/// tinybvh's answer as the same `RayHit` as raypick's bare pick (its best
-/// layout on this CPU, over the scene flattened to world space), and that
-/// answer completed into our full `Hit`. None when tinybvh cannot build the
-/// scene or this CPU runs none of its layouts.
+/// tinybvh's own answer (its best layout on this CPU, over the scene
+/// flattened to world space: ids, `t`, `u`, `v`, no normal, so a little
+/// less than raypick's bare `RayHit`), and that answer completed into our
+/// full `Hit` (the normal from its world-space triangle, then the record
+/// raypick completes). None when tinybvh cannot build the scene or this CPU
+/// runs none of its layouts.
 #[cfg(feature = "tinybvh")]
 fn tinybvh_methods(w: &Workload, tris: f64) -> Vec<Method<'_>> {
     let Ok(tiny) = crate::tinybvh::TinyBvhScene::try_new(&w.scene) else {
@@ -264,9 +266,7 @@ fn tinybvh_methods(w: &Workload, tris: f64) -> Vec<Method<'_>> {
     vec![
         Method {
             name: "tinybvh",
-            pick: Box::new(move |r: &Ray| {
-                black_box(bare.cast_ray_bare(r, f32::INFINITY)).is_some()
-            }),
+            pick: Box::new(move |r: &Ray| black_box(bare.cast_ray(r, f32::INFINITY)).is_some()),
             build_ms,
             bytes_per_triangle,
             brute_force: false,
