@@ -251,13 +251,6 @@ pub struct TinyBvhScene {
     build_time: Duration,
 }
 
-// SAFETY: after the build tinybvh's BVH is only read (`Intersect` is a
-// const method over immutable node data and a per-call ray on the stack),
-// so shared references may be used from many threads; the soup is plain
-// data owned here.
-unsafe impl Send for TinyBvhScene {}
-unsafe impl Sync for TinyBvhScene {}
-
 impl std::fmt::Debug for TinyBvhScene {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("TinyBvhScene")
