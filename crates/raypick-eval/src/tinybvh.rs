@@ -74,13 +74,17 @@ impl TinyBvhLayout {
     pub fn supported(self) -> bool {
         #[cfg(target_arch = "x86_64")]
         {
-            match self {
-                Self::Bvh8Cpu => {
-                    std::arch::is_x86_feature_detected!("avx2")
-                        && std::arch::is_x86_feature_detected!("fma")
+            // GCC's `-mavx2` and `-msse4.2` also enable POPCNT, which
+            // tinybvh's traversal uses: checked too.
+            let popcnt = std::arch::is_x86_feature_detected!("popcnt");
+            popcnt
+                && match self {
+                    Self::Bvh8Cpu => {
+                        std::arch::is_x86_feature_detected!("avx2")
+                            && std::arch::is_x86_feature_detected!("fma")
+                    }
+                    Self::Bvh4Cpu => std::arch::is_x86_feature_detected!("sse4.2"),
                 }
-                Self::Bvh4Cpu => std::arch::is_x86_feature_detected!("sse4.2"),
-            }
         }
         #[cfg(not(target_arch = "x86_64"))]
         {
