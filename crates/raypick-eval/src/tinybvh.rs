@@ -35,6 +35,9 @@
 //! - Segments: `t_min` is 0 (tinybvh has none) and `t_max` is capped at
 //!   1e30 (tinybvh's own far value; its empty node slots hold boxes past
 //!   it).
+//! - raypick bounds meshes and instances to world coordinates of about
+//!   1.1e12, far below tinybvh's far value (1e30, which also marks its
+//!   empty node slots), so no scene reaches it.
 //! - An instance whose mask is 0 is left out (no raypick query hits it);
 //!   other masks are not applied.
 //!

@@ -333,3 +333,54 @@ fn the_comparison_fails_on_a_scene_that_differs_from_tinybvhs() {
         t.failures
     );
 }
+
+/// A scene of one instance of `mesh` at the identity.
+fn one_mesh(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Scene {
+    let mut scene = Scene::new();
+    let m = scene.add_model(Model::new(
+        raypick::Mesh::new(positions, triangles).unwrap(),
+    ));
+    scene.add_instance(m, Affine3A::IDENTITY).unwrap();
+    scene.commit();
+    scene
+}
+
+#[test]
+fn one_triangle_and_degenerate_triangles_build_and_answer() {
+    // tinybvh exits the process on some bad inputs: one triangle, a stack
+    // of zero-area triangles (every box flat, every split empty) and a
+    // triangle beside them must build and answer like raypick.
+    let one = one_mesh(vec![Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]);
+    let mut positions = vec![Vec3::ONE; 3];
+    positions.extend([
+        Vec3::new(0.0, 0.0, -1.0),
+        Vec3::new(1.0, 0.0, -1.0),
+        Vec3::new(0.0, 1.0, -1.0),
+    ]);
+    let mut triangles = vec![[0, 1, 2]; 200];
+    triangles.push([3, 4, 5]);
+    let degenerate = one_mesh(positions, triangles);
+    for layout in layouts() {
+        for (scene, z, triangle) in [(&one, 0.0, 0), (&degenerate, -1.0, 200)] {
+            let tiny = TinyBvhScene::try_new_with(scene, layout).unwrap();
+            let hit = tiny
+                .cast_ray(
+                    &Ray::new(Vec3::new(0.2, 0.3, 5.0), Vec3::NEG_Z),
+                    f32::INFINITY,
+                )
+                .unwrap();
+            assert_eq!(hit.triangle, triangle, "{layout:?}");
+            assert!((hit.t - (5.0 - z)).abs() < 1e-5, "{hit:?}");
+            assert!(
+                (hit.u - 0.2).abs() < 1e-5 && (hit.v - 0.3).abs() < 1e-5,
+                "{hit:?}"
+            );
+            assert!(tiny
+                .cast_ray(
+                    &Ray::new(Vec3::new(0.8, 0.8, 5.0), Vec3::NEG_Z),
+                    f32::INFINITY
+                )
+                .is_none());
+        }
+    }
+}
