@@ -15,9 +15,11 @@
 //!
 //! # Layouts and the CPU
 //!
-//! [`TinyBvhLayout::best`] picks BVH8_CPU where the CPU has AVX2 and FMA
-//! (`is_x86_feature_detected!`), else BVH4_CPU (4-wide, SSE4.2), else none:
-//! a layout's code runs only on a CPU that has its instruction set.
+//! [`TinyBvhLayout::best`] picks BVH8_CPU where the CPU has AVX2, FMA and
+//! POPCNT (`is_x86_feature_detected!`), else BVH4_CPU (4-wide, SSE4.2 and
+//! POPCNT), else none: a layout's code runs only on a CPU that has its
+//! instruction set. Each layout's copy of tinybvh lives in a namespace of
+//! its own, so the linker cannot hand one layout's code to the other.
 //!
 //! # Mapping
 //!
