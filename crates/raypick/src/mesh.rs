@@ -1,4 +1,5 @@
-//! Triangle meshes in model (local) space, validated once where data enters.
+//! Meshes in model (local) space, validated once where data enters:
+//! triangles, and line segments and points over the same positions.
 
 use glam::{Vec2, Vec3, Vec4};
 use thiserror::Error;
@@ -19,10 +20,23 @@ use crate::tangent::{generate_tangents, TangentMethod};
 ///
 /// Degenerate (zero-area) triangles are allowed: the kernels never report a
 /// hit on them.
+///
+/// A mesh may also hold line segments and points (glTF `LINES`,
+/// `LINE_STRIP`, `LINE_LOOP`, `POINTS`; OBJ `l`, `p`), indexing the same
+/// `positions`: a segment `[a, b]` runs from `positions[a]` (parameter 0)
+/// to `positions[b]` (parameter 1), a point is one position. Rays never hit
+/// them (they have no area) and they occlude nothing; they are found
+/// within a pixel tolerance by
+/// [`Scene::pick_lines`](crate::Scene::pick_lines). A mesh of lines or
+/// points alone, without triangles, is valid
+/// ([`Mesh::from_primitives`]). The model's box and sphere hold every
+/// position, so culling by them keeps lines and points.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mesh {
     positions: Vec<Vec3>,
     triangles: Vec<[u32; 3]>,
+    lines: Vec<[u32; 2]>,
+    points: Vec<u32>,
     normals: Option<Vec<Vec3>>,
     uvs: Option<Vec<Vec2>>,
     tangents: Option<Vec<Vec4>>,
@@ -32,7 +46,8 @@ pub struct Mesh {
 #[derive(Debug, Error, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum MeshError {
-    /// The mesh has no triangles (or no positions).
+    /// The mesh has no triangles (or no positions); from
+    /// [`Mesh::from_primitives`]: no triangles, lines or points.
     #[error("mesh is empty: {positions} positions, {triangles} triangles")]
     Empty {
         /// Number of positions given.
@@ -48,6 +63,26 @@ pub enum MeshError {
     IndexOutOfRange {
         /// Triangle number in the given list.
         triangle: usize,
+        /// The offending vertex index.
+        index: u32,
+        /// How many vertices the mesh has.
+        vertex_count: usize,
+    },
+    /// A line segment refers to a vertex that does not exist.
+    #[error("line {line} uses vertex {index}, but there are only {vertex_count} vertices")]
+    LineIndexOutOfRange {
+        /// Segment number in the given list.
+        line: usize,
+        /// The offending vertex index.
+        index: u32,
+        /// How many vertices the mesh has.
+        vertex_count: usize,
+    },
+    /// A point refers to a vertex that does not exist.
+    #[error("point {point} is vertex {index}, but there are only {vertex_count} vertices")]
+    PointIndexOutOfRange {
+        /// Point number in the given list.
+        point: usize,
         /// The offending vertex index.
         index: u32,
         /// How many vertices the mesh has.
@@ -102,7 +137,30 @@ impl Mesh {
     /// Errors: [`MeshError::Empty`], [`MeshError::IndexOutOfRange`],
     /// [`MeshError::NonFinitePosition`], [`MeshError::CoordinateOutOfRange`].
     pub fn new(positions: Vec<Vec3>, triangles: Vec<[u32; 3]>) -> Result<Self, MeshError> {
-        if positions.is_empty() || triangles.is_empty() {
+        if triangles.is_empty() {
+            return Err(MeshError::Empty {
+                positions: positions.len(),
+                triangles: 0,
+            });
+        }
+        Self::from_primitives(positions, triangles, Vec::new(), Vec::new())
+    }
+
+    /// A mesh of triangles, line segments and points over `positions`, any
+    /// of the three lists empty but not all (see [`Mesh`] for the
+    /// conventions).
+    ///
+    /// Errors: [`MeshError::Empty`] (no positions, or no primitive at all),
+    /// [`MeshError::IndexOutOfRange`], [`MeshError::LineIndexOutOfRange`],
+    /// [`MeshError::PointIndexOutOfRange`],
+    /// [`MeshError::NonFinitePosition`], [`MeshError::CoordinateOutOfRange`].
+    pub fn from_primitives(
+        positions: Vec<Vec3>,
+        triangles: Vec<[u32; 3]>,
+        lines: Vec<[u32; 2]>,
+        points: Vec<u32>,
+    ) -> Result<Self, MeshError> {
+        if positions.is_empty() || (triangles.is_empty() && lines.is_empty() && points.is_empty()) {
             return Err(MeshError::Empty {
                 positions: positions.len(),
                 triangles: triangles.len(),
@@ -129,9 +187,13 @@ impl Mesh {
                 });
             }
         }
+        check_lines(&lines, vertex_count)?;
+        check_points(&points, vertex_count)?;
         Ok(Self {
             positions,
             triangles,
+            lines,
+            points,
             normals: None,
             uvs: None,
             tangents: None,
@@ -148,6 +210,22 @@ impl Mesh {
             .map(|c| [c[0], c[1], c[2]])
             .collect();
         Self::new(positions, triangles)
+    }
+
+    /// Adds line segments `[a, b]` over the positions (replacing any).
+    /// Error: [`MeshError::LineIndexOutOfRange`].
+    pub fn with_lines(mut self, lines: Vec<[u32; 2]>) -> Result<Self, MeshError> {
+        check_lines(&lines, self.positions.len())?;
+        self.lines = lines;
+        Ok(self)
+    }
+
+    /// Adds points (vertex indices, replacing any).
+    /// Error: [`MeshError::PointIndexOutOfRange`].
+    pub fn with_points(mut self, points: Vec<u32>) -> Result<Self, MeshError> {
+        check_points(&points, self.positions.len())?;
+        self.points = points;
+        Ok(self)
     }
 
     /// Adds model-space vertex normals (one per position, finite).
@@ -256,6 +334,25 @@ impl Mesh {
         &self.triangles
     }
 
+    /// Line segments `[a, b]` as vertex index pairs: parameter 0 at `a`, 1
+    /// at `b`.
+    pub fn lines(&self) -> &[[u32; 2]] {
+        &self.lines
+    }
+
+    /// Points as vertex indices.
+    pub fn points(&self) -> &[u32] {
+        &self.points
+    }
+
+    /// The two model-space ends of segment `index`.
+    ///
+    /// # Panics
+    /// If `index` is out of range.
+    pub fn line_positions(&self, index: usize) -> [Vec3; 2] {
+        self.lines[index].map(|i| self.positions[i as usize])
+    }
+
     /// Model-space vertex normals, if the mesh has them.
     pub fn normals(&self) -> Option<&[Vec3]> {
         self.normals.as_deref()
@@ -277,6 +374,32 @@ impl Mesh {
     /// If `index` is out of range.
     pub fn triangle_positions(&self, index: usize) -> [Vec3; 3] {
         self.triangles[index].map(|i| self.positions[i as usize])
+    }
+}
+
+/// The first segment with an end past `vertex_count`, as an error.
+fn check_lines(lines: &[[u32; 2]], vertex_count: usize) -> Result<(), MeshError> {
+    for (line, ends) in lines.iter().enumerate() {
+        if let Some(&index) = ends.iter().find(|&&i| i as usize >= vertex_count) {
+            return Err(MeshError::LineIndexOutOfRange {
+                line,
+                index,
+                vertex_count,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The first point past `vertex_count`, as an error.
+fn check_points(points: &[u32], vertex_count: usize) -> Result<(), MeshError> {
+    match points.iter().position(|&i| i as usize >= vertex_count) {
+        Some(point) => Err(MeshError::PointIndexOutOfRange {
+            point,
+            index: points[point],
+            vertex_count,
+        }),
+        None => Ok(()),
     }
 }
 
@@ -335,5 +458,44 @@ mod tests {
             })
         ));
         assert!(mesh.with_tangents(vec![Vec4::X; 3]).is_ok());
+    }
+
+    #[test]
+    fn lines_and_points_alone_make_a_mesh_and_are_range_checked() {
+        let p = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
+        let m = Mesh::from_primitives(p.clone(), vec![], vec![[0, 1], [1, 1]], vec![2]).unwrap();
+        assert_eq!(m.triangles().len(), 0);
+        assert_eq!(m.line_positions(0), [Vec3::ZERO, Vec3::X]);
+        assert_eq!(m.points(), &[2]);
+        assert!(matches!(
+            Mesh::from_primitives(p.clone(), vec![], vec![], vec![]),
+            Err(MeshError::Empty { .. })
+        ));
+        assert!(matches!(
+            Mesh::from_primitives(vec![], vec![], vec![[0, 0]], vec![]),
+            Err(MeshError::Empty { .. })
+        ));
+        assert_eq!(
+            Mesh::from_primitives(p.clone(), vec![], vec![[0, 1], [2, 3]], vec![]),
+            Err(MeshError::LineIndexOutOfRange {
+                line: 1,
+                index: 3,
+                vertex_count: 3
+            })
+        );
+        assert_eq!(
+            Mesh::from_primitives(p.clone(), vec![], vec![], vec![0, u32::MAX]),
+            Err(MeshError::PointIndexOutOfRange {
+                point: 1,
+                index: u32::MAX,
+                vertex_count: 3
+            })
+        );
+        let mut nan = p;
+        nan[2].z = f32::NAN;
+        assert_eq!(
+            Mesh::from_primitives(nan, vec![], vec![], vec![0]),
+            Err(MeshError::NonFinitePosition { vertex: 2 })
+        );
     }
 }

@@ -32,6 +32,48 @@ pub struct Model {
     tangent_method: TangentMethod,
     /// Generated on first need (the first hit that asks for a frame).
     generated_tangents: OnceLock<Option<Vec<Vec4>>>,
+    /// The BVH over the mesh's line segments and points, built on the
+    /// first line pick that reaches the model.
+    wires: OnceLock<Wires>,
+}
+
+/// A 8-wide BVH over a mesh's line segments and points: primitive `k` is
+/// segment `k` for `k < lines`, else point `k − lines`; `order` maps the
+/// BVH's leaf slots to them. Built from each primitive's box (a segment as
+/// the degenerate triangle `(a, b, b)`, a point as `(p, p, p)`).
+struct Wires {
+    bvh: Bvh8,
+    order: Vec<u32>,
+}
+
+/// A line segment or a point of a mesh, by its index in
+/// [`Mesh::lines`] or [`Mesh::points`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub(crate) enum Wire {
+    Line(u32),
+    Point(u32),
+}
+
+impl Wires {
+    fn build(mesh: &Mesh) -> Self {
+        let p = mesh.positions();
+        let tris: Vec<Triangle> = mesh
+            .lines()
+            .iter()
+            .map(|&[a, b]| [a, b, b])
+            .chain(mesh.points().iter().map(|&v| [v, v, v]))
+            .map(|c| {
+                let [v0, v1, v2] = c.map(|i| Vec3A::from(p[i as usize]));
+                Triangle { v0, v1, v2 }
+            })
+            .collect();
+        // Medium never pre-splits, so every primitive sits in one leaf.
+        let bvh2 = bvh::build_triangles(&tris, BvhPreset::Medium);
+        Self {
+            bvh: Bvh8::collapse(&bvh2, 0),
+            order: bvh2.primitive_indices,
+        }
+    }
 }
 
 /// What a model's queries walk: an 8-wide BVH over its triangles (built by
@@ -205,6 +247,7 @@ impl Model {
             mesh,
             tangent_method: TangentMethod::default(),
             generated_tangents: OnceLock::new(),
+            wires: OnceLock::new(),
         }
     }
 
@@ -348,6 +391,33 @@ impl Model {
         bvh.for_each_leaf_where(classify, |first, count, _| {
             for slot in first as usize..(first + count) as usize {
                 visit(packets[slot / 4].id(slot % 4))?;
+            }
+            ControlFlow::Continue(())
+        })
+    }
+
+    /// Visits every line segment and point of the mesh whose BVH leaf box,
+    /// and every ancestor's, `keep` accepts (model-space boxes), each once;
+    /// `visit` may break. Nothing for a mesh without lines or points (no
+    /// BVH is built for it).
+    pub(crate) fn for_each_wire_where(
+        &self,
+        mut keep: impl FnMut(&Aabb) -> bool,
+        mut visit: impl FnMut(Wire) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let lines = self.mesh.lines().len() as u32;
+        if lines == 0 && self.mesh.points().is_empty() {
+            return ControlFlow::Continue(());
+        }
+        let Wires { bvh, order } = self.wires.get_or_init(|| Wires::build(&self.mesh));
+        let classify = |b: &Aabb| if keep(b) { Cull::Partial } else { Cull::Out };
+        bvh.for_each_leaf_where(classify, |first, count, _| {
+            for &k in &order[first as usize..(first + count) as usize] {
+                visit(if k < lines {
+                    Wire::Line(k)
+                } else {
+                    Wire::Point(k - lines)
+                })?;
             }
             ControlFlow::Continue(())
         })

@@ -2,7 +2,11 @@
 //! click-cycling through overlapping instances ([`SelectCycle`]), marquee
 //! and lasso selection ([`Scene::select`](crate::Scene::select) with a
 //! [`Region`] and a [`SelectMode`]), and snapping to the vertex, edge or
-//! face nearest the cursor ([`Scene::snap`](crate::Scene::snap)).
+//! face nearest the cursor ([`Scene::snap`](crate::Scene::snap)), and
+//! picking line segments and points within a pixel tolerance
+//! ([`Scene::pick_lines`](crate::Scene::pick_lines),
+//! [`Scene::pick_primitive`](crate::Scene::pick_primitive)). Region
+//! selection and snapping consider triangles only.
 //!
 //! Pixels as [`Camera::ray_through_pixel`](crate::Camera::ray_through_pixel)
 //! takes them: `(0, 0)` is the top-left corner of the top-left pixel, `y`
@@ -47,6 +51,7 @@
 //! ```
 
 mod cycle;
+mod lines;
 mod polygon;
 mod region;
 mod snap;
@@ -57,5 +62,6 @@ mod visible;
 use crate::Camera;
 
 pub use cycle::{distinct_hits, SelectCycle};
+pub use lines::{LineHit, LinePick, LinePickSettings, PointHit, PrimitiveHit};
 pub use region::{Region, RegionError, SelectMode, SelectSettings, DEFAULT_NEAR};
 pub use snap::{Feature, Occlusion, Snap, SnapHit, SnapSettings};

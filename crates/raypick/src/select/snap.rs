@@ -161,8 +161,8 @@ impl Scene {
             let found = self.snap_candidates(&view, cursor, r, settings.to);
             let best = found.into_iter().find_map(|c| {
                 let point = self.feature_point(&view, &c, &cursor_ray)?;
-                let seen =
-                    settings.occlusion == Occlusion::Through || self.sees(&view, point, settings);
+                let seen = settings.occlusion == Occlusion::Through
+                    || self.sees(&view, point, &settings.select);
                 seen.then(|| SnapHit {
                     instance: InstanceId(c.instance),
                     feature: c.feature,
@@ -283,7 +283,7 @@ impl Scene {
 
     /// Whether the camera sees world point `p`: the ray from the camera
     /// through it meets nothing nearer than `p` beyond the near plane.
-    fn sees(&self, view: &View, p: DVec3, settings: &SnapSettings) -> bool {
+    pub(crate) fn sees(&self, view: &View, p: DVec3, settings: &SelectSettings) -> bool {
         let c = view.screen.world_rows().corner(p);
         let Some(ray) = view.screen.world_ray(c.pixel.x, c.pixel.y) else {
             return false;
@@ -300,8 +300,8 @@ impl Scene {
         let rays = RayCastSettings {
             t_min,
             t_max: t_max as f32,
-            mask: settings.select.mask,
-            filter: settings.select.filter,
+            mask: settings.mask,
+            filter: settings.filter,
             ..RayCastSettings::default()
         };
         !self.intersects(&ray, &rays)
@@ -310,15 +310,30 @@ impl Scene {
 
 /// The point of segment `ab` closest to the line `o + s·d` (f64).
 fn closest_on_segment_to_line(a: DVec3, b: DVec3, o: DVec3, d: DVec3) -> DVec3 {
+    a + (b - a) * segment_param_nearest_line(a, b, o, d, 0.0, 1.0)
+}
+
+/// The parameter `s` in `[lo, hi]` (a part of `[0, 1]`) of the point
+/// `a + s·(b − a)` closest to the line `o + t·d` (f64): the unconstrained
+/// minimiser of the distance between the two lines, clamped (the distance
+/// is convex in `s`, so the clamp is the constrained minimum). `lo` for a
+/// zero-length segment or one parallel to the line.
+pub(crate) fn segment_param_nearest_line(
+    a: DVec3,
+    b: DVec3,
+    o: DVec3,
+    d: DVec3,
+    lo: f64,
+    hi: f64,
+) -> f64 {
     let u = b - a;
     let w = a - o;
     let (uu, ud, dd) = (u.dot(u), u.dot(d), d.dot(d));
     let (uw, dw) = (u.dot(w), d.dot(w));
     let denom = uu * dd - ud * ud;
-    let s = if denom > 0.0 && uu > 0.0 {
-        ((ud * dw - dd * uw) / denom).clamp(0.0, 1.0)
+    if denom > 0.0 && uu > 0.0 {
+        ((ud * dw - dd * uw) / denom).clamp(lo, hi)
     } else {
-        0.0
-    };
-    a + u * s
+        lo
+    }
 }
