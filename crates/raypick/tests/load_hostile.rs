@@ -1,8 +1,8 @@
 //! Scene files as untrusted input: what they reference (an OBJ `mtllib`, a
 //! glTF buffer `uri`, `file://` included) is read only if it is a regular
 //! file inside the scene file's folder (unless `LoadOptions` allows
-//! outside) and within the size limit; OBJ line elements are dropped, not
-//! picked; errors name the line or what is unsupported.
+//! outside) and within the size limit; OBJ line elements are lines, not
+//! triangles; errors name the line or what is unsupported.
 //!
 //! Oracles: the files are written here, so where each reference leads and
 //! what it holds is known; an OBJ with only a line has no triangle.
@@ -241,28 +241,81 @@ fn load_obj(text: &[u8]) -> Result<LoadedScene, LoadError> {
 }
 
 #[test]
-fn regression_obj_line_elements_are_dropped_not_picked() {
-    // Only a polyline: nothing to pick.
-    let err = load_obj(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2 3\n").unwrap_err();
-    assert!(matches!(err, LoadError::NoGeometry { .. }), "{err}");
-    // A face and a polyline: the face only, and a note.
+fn regression_obj_line_elements_are_lines_not_triangles() {
+    // Only a polyline: one line model of two segments, no triangle.
+    let loaded = load_obj(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2 3\n").unwrap();
+    let models = loaded.scene.models();
+    assert_eq!(models.len(), 1);
+    assert!(models[0].mesh().triangles().is_empty());
+    assert_eq!(models[0].mesh().lines(), &[[0, 1], [1, 2]]);
+    // A face and two polylines: the face's model, then one model of the
+    // file's segments over the vertices they use (all four), in file order.
     let loaded =
         load_obj(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nl 1 2 3 4\nf 1 2 3\nl 4 1\n").unwrap();
-    let meshes: Vec<_> = loaded
-        .scene
-        .models()
-        .iter()
-        .map(|m| m.mesh().triangles().len())
-        .collect();
-    assert_eq!(meshes, [1]);
-    assert!(
-        loaded
-            .notes
-            .iter()
-            .any(|n| n.contains("2 line elements (l) dropped, from line 5")),
-        "{:?}",
-        loaded.notes
+    let models = loaded.scene.models();
+    let triangles: Vec<_> = models.iter().map(|m| m.mesh().triangles().len()).collect();
+    assert_eq!(triangles, [1, 0]);
+    let wires = models[1].mesh();
+    assert_eq!(wires.lines(), &[[0, 1], [1, 2], [2, 3], [3, 0]]);
+    assert_eq!(wires.positions()[3], raypick::glam::Vec3::Z);
+    let sources: Vec<_> = loaded.scene.instances().map(|(_, i)| i.source).collect();
+    assert_eq!(
+        sources,
+        [
+            raypick::Source::Model { model: 0 },
+            raypick::Source::Model { model: 1 }
+        ]
     );
+}
+
+#[test]
+fn obj_points_and_relative_line_indices_use_only_the_vertices_named() {
+    // Vertex 2 (1-based) is never named: the model keeps 1, 3 and 4.
+    let loaded = load_obj(b"v 0 0 0\nv 9 9 9\nv 1 0 0\np 1 -1\nv 2 0 0\nl -1/1 -2\n").unwrap();
+    let mesh = loaded.scene.models()[0].mesh();
+    assert_eq!(
+        mesh.positions(),
+        &[0.0, 1.0, 2.0].map(|x| raypick::glam::Vec3::new(x, 0.0, 0.0))
+    );
+    assert_eq!(mesh.points(), &[0, 1]);
+    assert_eq!(mesh.lines(), &[[2, 1]]);
+}
+
+#[test]
+fn hostile_obj_line_and_point_elements_are_errors_naming_the_line() {
+    for (text, line) in [
+        (&b"v 0 0 0\nv 1 0 0\nl 1 3\n"[..], 3),
+        (b"v 0 0 0\nv 1 0 0\nl 0 1\n", 3),
+        (b"v 0 0 0\nv 1 0 0\n\nl 1 -3\n", 4),
+        (b"v 0 0 0\nv 1 0 0\nl 1 x\n", 3),
+        (b"v 0 0 0\np 99999999999999999999\n", 2),
+        (b"v 0 0 0\np 18446744073709551615\n", 2),
+        (b"v 0 0 0\np -9223372036854775808\n", 2),
+        (b"v 0 0 0\nv 1 0 0\np 4294967297\nf 1 2 1\n", 3),
+    ] {
+        match load_obj(text) {
+            Err(LoadError::Obj { line: l, .. }) => {
+                assert_eq!(l, Some(line), "{}", String::from_utf8_lossy(text))
+            }
+            other => panic!("{}: {other:?}", String::from_utf8_lossy(text)),
+        }
+    }
+    // A NaN position used by a line is the mesh's error.
+    let err = load_obj(b"v 0 0 0\nv nan 0 0\nl 1 2\n").unwrap_err();
+    assert!(matches!(err, LoadError::Mesh { .. }), "{err}");
+    // Too many segments for the budget.
+    let options = LoadOptions {
+        max_triangles: 2,
+        ..LoadOptions::default()
+    };
+    let err = load_scene_from_bytes(
+        b"v 0 0 0\nv 1 0 0\nl 1 2 1 2\n",
+        Format::Obj,
+        Path::new("t.obj"),
+        &options,
+    )
+    .unwrap_err();
+    assert!(matches!(err, LoadError::TooLarge { .. }), "{err}");
 }
 
 #[test]

@@ -230,17 +230,26 @@ fn strips_and_fans_are_triangulated_in_specification_order() {
         ]
     );
     assert_eq!(triangles(4).len(), 6);
-    // Points and the three line modes: skipped with a note each, no instance.
-    assert_eq!(scene.instances().count(), 3);
-    for mode in ["Points", "Lines", "LineLoop", "LineStrip"] {
-        assert!(
-            loaded
-                .notes
-                .iter()
-                .any(|n| n.contains(&format!("mode {mode} skipped"))),
-            "{mode}: {:?}",
-            loaded.notes
-        );
+    // Points and the three line modes load as line and point models, in
+    // the specification's order (indices read from buffer.bin by hand).
+    assert_eq!(scene.instances().count(), 7);
+    let mesh = |node: usize| {
+        let (_, inst) = scene
+            .instances()
+            .find(|(_, i)| i.source == Source::Gltf { node, primitive: 0 })
+            .unwrap_or_else(|| panic!("no instance for node {node}"));
+        scene.model(inst.model).unwrap().mesh().clone()
+    };
+    assert_eq!(mesh(0).points(), &[0, 1, 2, 3, 4, 5, 6]);
+    let fan: Vec<[u32; 2]> = (1..7).map(|i| [0, i]).collect();
+    assert_eq!(mesh(1).lines(), fan.as_slice());
+    let strip: Vec<[u32; 2]> = (0..6).map(|i| [i, i + 1]).collect();
+    assert_eq!(mesh(3).lines(), strip.as_slice());
+    let mut lp = strip.clone();
+    lp.push([6, 0]);
+    assert_eq!(mesh(2).lines(), lp.as_slice());
+    for node in 0..4 {
+        assert!(mesh(node).triangles().is_empty(), "node {node}");
     }
 }
 

@@ -44,7 +44,8 @@ pub struct LoadOptions {
     /// load fails with [`LoadError::TooLarge`]; checked before decoding.
     pub max_vertices: usize,
     /// Most triangles (summed over all models, each counted once however
-    /// many instances share it).
+    /// many instances share it); line segments and points count against
+    /// the same limit.
     pub max_triangles: usize,
     /// Most instances (after glTF node references and
     /// EXT_mesh_gpu_instancing are expanded).
@@ -151,8 +152,8 @@ pub struct LoadedScene {
     /// first from the scene's roots in listed order, then primitives, then
     /// instancing entries.
     pub scene: Scene,
-    /// Things skipped or changed, one line each (e.g. `mesh 1 'lines'
-    /// primitive 0: mode LINES skipped`, `CornellBox.mtl: missing`).
+    /// Things skipped or changed, one line each (e.g. `mesh 1 primitive 0:
+    /// no POSITION, skipped`, `CornellBox.mtl: missing`).
     pub notes: Vec<String>,
     /// Time spent parsing vs building BVHs.
     pub timings: LoadTimings,
@@ -294,9 +295,9 @@ pub enum LoadError {
         #[source]
         problem: ReferenceProblem,
     },
-    /// The file holds no triangle that could be placed in a scene (empty,
-    /// only points and lines, or every instance skipped).
-    #[error("{}: no triangles to load", path.display())]
+    /// The file holds no triangle, line segment or point that could be
+    /// placed in a scene (empty, or every instance skipped).
+    #[error("{}: no triangles, lines or points to load", path.display())]
     NoGeometry {
         /// The file.
         path: PathBuf,
@@ -521,6 +522,13 @@ impl<'a> Budget<'a> {
     fn triangles(&mut self, n: usize) -> Result<(), LoadError> {
         let limit = self.options.max_triangles;
         Self::take(&mut self.triangles, n, limit, "triangles", self.path)
+    }
+
+    /// Line segments and points, against the triangles' limit.
+    fn wires(&mut self, n: usize) -> Result<(), LoadError> {
+        let limit = self.options.max_triangles;
+        let what = "triangles, line segments and points";
+        Self::take(&mut self.triangles, n, limit, what, self.path)
     }
 
     fn instances(&mut self, n: usize) -> Result<(), LoadError> {

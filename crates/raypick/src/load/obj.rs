@@ -14,8 +14,14 @@
 //! - A missing or unreadable `.mtl` is a note: picking needs no materials.
 //!   One outside the OBJ's folder, not a regular file or too large is a
 //!   [`LoadError::Reference`].
-//! - Line elements (`l`) are dropped with a note, not triangulated (tobj
-//!   reads `l 1 2 3` as a triangle); so is a `usemtl` without a name.
+//! - Line elements (`l`, polylines: `l 1 2 3` is the segments `(1, 2)`,
+//!   `(2, 3)`) and point elements (`p 1 2`: two points) are read by a pass
+//!   of their own (tobj would make `l 1 2 3` a triangle and drops `p`):
+//!   all of a file's become one more model of [`Mesh::lines`] and
+//!   [`Mesh::points`] in file order, after tobj's models (source
+//!   `{ model: k }` with `k` the number of tobj models), over the `v`
+//!   positions they use in file order. Only the position of a `v/vt`
+//!   reference counts. A `usemtl` without a name is ignored with a note.
 //! - Bytes that are not UTF-8 are read as U+FFFD (with a note): harmless in
 //!   a comment or a name; in a number the line fails to parse. Errors name
 //!   the file's line.
@@ -46,6 +52,8 @@ pub(super) fn parse(
         line,
         source: Box::new(source),
     };
+    let wires = read_wires(&String::from_utf8_lossy(bytes))
+        .map_err(|(line, e)| obj_error(Some(line), e))?;
     let (text, dropped) = prepare(bytes);
     let bytes = text.as_bytes();
     check_face_indices(bytes).map_err(|(line, e)| obj_error(Some(line), e))?;
@@ -109,7 +117,119 @@ pub(super) fn parse(
         });
         parsed.meshes.push(mesh);
     }
+    if let Some(wires) = wires {
+        let label = "line and point elements";
+        budget.vertices(wires.positions.len())?;
+        budget.wires(wires.lines.len() + wires.points.len())?;
+        let mesh = Mesh::from_primitives(wires.positions, Vec::new(), wires.lines, wires.points)
+            .map_err(mesh_error(path, label))?;
+        budget.instances(1)?;
+        parsed.placements.push(Placement {
+            mesh: parsed.meshes.len(),
+            world_from_local: Affine3A::IDENTITY,
+            source: Source::Model {
+                model: models.len(),
+            },
+            entry: None,
+        });
+        parsed.meshes.push(mesh);
+    }
     Ok(parsed)
+}
+
+/// The line and point elements of a file: segments and points over
+/// `positions`, the `v` positions they use in file order.
+#[derive(Debug)]
+struct Wires {
+    positions: Vec<Vec3>,
+    lines: Vec<[u32; 2]>,
+    points: Vec<u32>,
+}
+
+/// Reads every `l` (polyline: consecutive pairs) and `p` element, resolving
+/// indices as tobj does (1-based, negative counts back from the last `v`
+/// read so far; a positive one may name a `v` later in the file). `None`
+/// when the file has none. Errors name the 1-based line: an index that is
+/// not a number, zero or reaches before the first vertex or past the last
+/// ([`tobj::LoadError::FaceParseError`],
+/// [`tobj::LoadError::FaceVertexOutOfBounds`]), a `v` line whose first
+/// three coordinates are not numbers
+/// ([`tobj::LoadError::PositionParseError`]).
+fn read_wires(text: &str) -> Result<Option<Wires>, (usize, tobj::LoadError)> {
+    use tobj::LoadError::{FaceParseError, FaceVertexOutOfBounds, PositionParseError};
+    let mut all: Vec<Vec3> = Vec::new();
+    // (file vertex index, 0-based; line number) per element end.
+    let mut lines: Vec<[(u64, usize); 2]> = Vec::new();
+    let mut points: Vec<(u64, usize)> = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        let kind = words.next();
+        match kind {
+            Some("v") => {
+                let mut xyz = [0.0f32; 3];
+                for c in &mut xyz {
+                    *c = words
+                        .next()
+                        .and_then(|w| w.parse().ok())
+                        .ok_or((n + 1, PositionParseError))?;
+                }
+                all.push(Vec3::from(xyz));
+            }
+            Some("l" | "p") => {
+                let mut previous = None;
+                for word in words {
+                    let part = word.split('/').next().unwrap_or(word);
+                    let x: i64 = part.parse().map_err(|_| (n + 1, FaceParseError))?;
+                    let index = match x {
+                        0 => return Err((n + 1, FaceVertexOutOfBounds)),
+                        x if x < 0 => u64::try_from(all.len() as i64 + x)
+                            .map_err(|_| (n + 1, FaceVertexOutOfBounds))?,
+                        x => x as u64 - 1,
+                    };
+                    if kind == Some("p") {
+                        points.push((index, n + 1));
+                    } else if let Some(a) = previous.replace(index) {
+                        lines.push([(a, n + 1), (index, n + 1)]);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    if lines.is_empty() && points.is_empty() {
+        return Ok(None);
+    }
+    // Compact to the vertices used, in file order.
+    let mut slot = vec![u32::MAX; all.len()];
+    let mut used = |(index, line): (u64, usize)| -> Result<u32, (usize, tobj::LoadError)> {
+        let i = usize::try_from(index)
+            .ok()
+            .filter(|&i| i < all.len())
+            .ok_or((line, FaceVertexOutOfBounds))?;
+        slot[i] = 0;
+        Ok(i as u32)
+    };
+    let lines: Vec<[u32; 2]> = lines
+        .into_iter()
+        .map(|[a, b]| Ok([used(a)?, used(b)?]))
+        .collect::<Result<_, _>>()?;
+    let points: Vec<u32> = points
+        .into_iter()
+        .map(&mut used)
+        .collect::<Result<_, _>>()?;
+    let mut positions = Vec::new();
+    for (i, s) in slot.iter_mut().enumerate() {
+        if *s == 0 {
+            *s = positions.len() as u32;
+            positions.push(all[i]);
+        }
+    }
+    let at = |i: u32| slot[i as usize];
+    Ok(Some(Wires {
+        positions,
+        lines: lines.into_iter().map(|e| e.map(at)).collect(),
+        points: points.into_iter().map(at).collect(),
+    }))
 }
 
 /// Reads a `.mtl` named by `mtllib` only to let tobj split models at
@@ -164,9 +284,9 @@ fn load_mtl(
 }
 
 /// The file's text as tobj should see it, and notes on what was changed:
-/// bytes that are not UTF-8 become U+FFFD, and line elements (`l`) and
-/// `usemtl` lines without a name become empty lines (so line numbers stay
-/// the file's). Borrowed when nothing changes.
+/// bytes that are not UTF-8 become U+FFFD, and line elements (`l`, read by
+/// [`read_wires`] instead) and `usemtl` lines without a name become empty
+/// lines (so line numbers stay the file's). Borrowed when nothing changes.
 fn prepare(bytes: &[u8]) -> (Cow<'_, str>, Vec<String>) {
     let text = String::from_utf8_lossy(bytes);
     let mut notes = Vec::new();
@@ -192,12 +312,6 @@ fn prepare(bytes: &[u8]) -> (Cow<'_, str>, Vec<String>) {
             }
             counts[k] += 1;
         }
-    }
-    if counts[0] > 0 {
-        notes.push(format!(
-            "{} line elements (l) dropped, from line {}: lines are not picked",
-            counts[0], first[0]
-        ));
     }
     if counts[1] > 0 {
         notes.push(format!(

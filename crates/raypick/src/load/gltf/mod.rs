@@ -14,8 +14,11 @@
 //! - Modes TRIANGLES, TRIANGLE_STRIP (triangle i = `(v_i, v_{i+1+i%2},
 //!   v_{i+2−i%2})`) and TRIANGLE_FAN (triangle i = `(v_{i+1}, v_{i+2}, v_0)`)
 //!   are triangulated in that order, so `Hit::triangle` indexes the
-//!   primitive's triangles as the specification numbers them. Points and
-//!   lines are skipped with a note.
+//!   primitive's triangles as the specification numbers them. LINES
+//!   (segment i = `(v_{2i}, v_{2i+1})`), LINE_STRIP (`(v_i, v_{i+1})`) and
+//!   LINE_LOOP (the strip, then `(v_{n−1}, v_0)`) become the model's
+//!   [`Mesh::lines`](crate::Mesh::lines) in that order, POINTS its
+//!   [`Mesh::points`](crate::Mesh::points) (point i = `v_i`).
 //! - POSITION, NORMAL, TEXCOORD_n, TANGENT in any component type glTF or
 //!   KHR_mesh_quantization allows (normalized integers as the specification
 //!   maps them), sparse or not; u8/u16/u32 indices or none. TANGENT's `w` is

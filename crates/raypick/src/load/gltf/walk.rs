@@ -229,7 +229,9 @@ impl<'a> Loader<'a> {
     }
 
     /// Decodes one primitive into a mesh, or `None` (with a note) when it
-    /// has no triangles to pick.
+    /// has nothing to pick: triangles (`TRIANGLES`, `TRIANGLE_STRIP`,
+    /// `TRIANGLE_FAN`), line segments (`LINES`, `LINE_STRIP`, `LINE_LOOP`,
+    /// see [`segments`]) or points (`POINTS`).
     pub(super) fn primitive(
         &mut self,
         mesh: &::gltf::Mesh<'a>,
@@ -244,15 +246,6 @@ impl<'a> Loader<'a> {
             None => format!("mesh {} primitive {}", mesh.index(), primitive.index()),
         };
         let mode = primitive.mode();
-        if !matches!(
-            mode,
-            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
-        ) {
-            self.parsed
-                .notes
-                .push(format!("{label}: mode {mode:?} skipped"));
-            return Ok(None);
-        }
         let Some(positions) = primitive.get(&Semantic::Positions) else {
             self.parsed
                 .notes
@@ -261,20 +254,25 @@ impl<'a> Loader<'a> {
         };
         let indices = primitive.indices();
         let n = indices.as_ref().map_or(positions.count(), Accessor::count);
-        let triangle_count = match mode {
-            Mode::Triangles => n / 3,
-            _ => n.saturating_sub(2),
+        let (count, what, group) = match mode {
+            Mode::Triangles => (n / 3, "triangles", 3),
+            Mode::TriangleStrip | Mode::TriangleFan => (n.saturating_sub(2), "triangles", 1),
+            Mode::Lines => (n / 2, "line segments", 2),
+            Mode::LineStrip => (n.saturating_sub(1), "line segments", 1),
+            Mode::LineLoop if n >= 2 => (n, "line segments", 1),
+            Mode::LineLoop => (0, "line segments", 1),
+            Mode::Points => (n, "points", 1),
         };
-        if triangle_count == 0 {
+        if count == 0 {
             self.parsed
                 .notes
-                .push(format!("{label}: no triangles, skipped"));
+                .push(format!("{label}: no {what}, skipped"));
             return Ok(None);
         }
-        if mode == Mode::Triangles && n % 3 != 0 {
+        if n % group != 0 {
             self.parsed.notes.push(format!(
-                "{label}: {n} indices is not a multiple of 3, last {} ignored",
-                n % 3
+                "{label}: {n} indices is not a multiple of {group}, last {} ignored",
+                n % group
             ));
         }
         // Meshes that differ only in material reuse the same accessors: they
@@ -292,7 +290,11 @@ impl<'a> Loader<'a> {
             return Ok(Some(model));
         }
         self.budget.vertices(positions.count())?;
-        self.budget.triangles(triangle_count)?;
+        if what == "triangles" {
+            self.budget.triangles(count)?;
+        } else {
+            self.budget.wires(count)?;
+        }
         let vertices: Vec<Vec3> = self
             .read_floats::<3>(&positions, &format!("{label} POSITION"))?
             .into_iter()
@@ -310,9 +312,15 @@ impl<'a> Loader<'a> {
                 (0..n).collect()
             }
         };
-        let triangles = triangulate(mode, &index);
         let on_error = mesh_error(self.path, &label);
-        let mut out = Mesh::new(vertices, triangles).map_err(&on_error)?;
+        let mut out = match mode {
+            Mode::Lines | Mode::LineStrip | Mode::LineLoop => {
+                Mesh::from_primitives(vertices, Vec::new(), segments(mode, &index), Vec::new())
+            }
+            Mode::Points => Mesh::from_primitives(vertices, Vec::new(), Vec::new(), index),
+            _ => Mesh::new(vertices, triangulate(mode, &index)),
+        }
+        .map_err(&on_error)?;
         let attribute_count = |a: &Accessor| {
             if a.count() == positions.count() {
                 Ok(())
@@ -436,5 +444,22 @@ pub(super) fn triangulate(mode: Mode, v: &[u32]) -> Vec<[u32; 3]> {
             .map(|i| [v[i + 1], v[i + 2], v[0]])
             .collect(),
         _ => v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+    }
+}
+
+/// Index list → line segments in the specification's order (glTF 2.0
+/// §3.7.2.1): `LINES` pairs `(v_{2i}, v_{2i+1})`, `LINE_STRIP` segment `i` =
+/// `(v_i, v_{i+1})`, `LINE_LOOP` the strip and then `(v_{n−1}, v_0)`.
+pub(super) fn segments(mode: Mode, v: &[u32]) -> Vec<[u32; 2]> {
+    let strip = || v.windows(2).map(|w| [w[0], w[1]]);
+    match mode {
+        Mode::LineStrip => strip().collect(),
+        Mode::LineLoop => match (v.first(), v.last()) {
+            (Some(&first), Some(&last)) if v.len() >= 2 => {
+                strip().chain(std::iter::once([last, first])).collect()
+            }
+            _ => Vec::new(),
+        },
+        _ => v.chunks_exact(2).map(|c| [c[0], c[1]]).collect(),
     }
 }
