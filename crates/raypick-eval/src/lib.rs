@@ -16,6 +16,7 @@ pub mod crosscheck;
 pub mod embree;
 pub mod idbuffer;
 pub mod idbuffer_bench;
+pub mod line_oracle;
 pub mod meshes;
 pub mod models;
 pub mod oracle;

@@ -578,8 +578,9 @@ fn obj_missing_mtl_is_a_note_and_bad_indices_are_obj_errors() {
         load_obj("# nothing\n").unwrap_err(),
         LoadError::NoGeometry { .. }
     ));
+    // A lone vertex of a polyline is no segment.
     assert!(matches!(
-        load_obj("v 0 0 0\nv 1 0 0\nl 1 2\n").unwrap_err(),
+        load_obj("v 0 0 0\nv 1 0 0\nl 1\n").unwrap_err(),
         LoadError::NoGeometry { .. }
     ));
 }
@@ -612,4 +613,102 @@ fn nodes_shared_by_many_parents_cannot_explode_the_walk() {
     // Shared twice: two instances, both placed.
     doc.nodes = r#"[{"children":[1,1]},{"mesh":0}]"#.into();
     assert_eq!(doc.load().unwrap().scene.instances().count(), 2);
+}
+
+/// The template with `mode` on its primitive (indices 0, 1, 2).
+fn with_mode(mode: u32) -> Doc {
+    let mut doc = Doc::triangle();
+    doc.primitive = format!(r#"{{"attributes":{{"POSITION":0}},"indices":1,"mode":{mode}}}"#);
+    doc
+}
+
+#[test]
+fn line_and_point_modes_load_in_specification_order() {
+    // Indices 0, 1, 2: by the specification (glTF 2.0 §3.7.2.1), POINTS are
+    // v_i, LINES pairs (v_0, v_1) (v_2 left over), LINE_STRIP (v_i, v_{i+1}),
+    // LINE_LOOP the strip and (v_2, v_0).
+    let cases: [(u32, &[[u32; 2]], &[u32]); 4] = [
+        (0, &[], &[0, 1, 2]),
+        (1, &[[0, 1]], &[]),
+        (2, &[[0, 1], [1, 2], [2, 0]], &[]),
+        (3, &[[0, 1], [1, 2]], &[]),
+    ];
+    for (mode, lines, points) in cases {
+        for bytes in [with_mode(mode).glb(), with_mode(mode).embedded()] {
+            let format_loaded = if bytes.starts_with(b"glTF") {
+                load_glb(&bytes)
+            } else {
+                load_gltf(&bytes)
+            };
+            let loaded = format_loaded.unwrap_or_else(|e| panic!("mode {mode}: {e}"));
+            let mesh = only_mesh(&loaded);
+            assert!(mesh.triangles().is_empty(), "mode {mode}");
+            assert_eq!(mesh.lines(), lines, "mode {mode}");
+            assert_eq!(mesh.points(), points, "mode {mode}");
+            assert_eq!(loaded.scene.instances().count(), 1);
+        }
+    }
+    let loaded = with_mode(1).load().unwrap();
+    assert!(
+        loaded
+            .notes
+            .iter()
+            .any(|n| n.contains("3 indices is not a multiple of 2")),
+        "{:?}",
+        loaded.notes
+    );
+    // Without indices: the positions in order.
+    let mut doc = with_mode(3);
+    doc.primitive = r#"{"attributes":{"POSITION":0},"mode":3}"#.into();
+    assert_eq!(only_mesh(&doc.load().unwrap()).lines(), &[[0, 1], [1, 2]]);
+}
+
+#[test]
+fn hostile_line_and_point_primitives_are_typed_errors() {
+    // An index past the vertices: the line's or the point's own error.
+    for (mode, want_line) in [(0, false), (1, true), (2, true), (3, true)] {
+        let mut doc = with_mode(mode);
+        doc.bin[38] = 9; // second index: 1 → 9, with 3 vertices
+        match doc.load().unwrap_err() {
+            LoadError::Mesh {
+                source: MeshError::LineIndexOutOfRange { index: 9, .. },
+                ..
+            } if want_line => {}
+            LoadError::Mesh {
+                source: MeshError::PointIndexOutOfRange { point: 1, index: 9, .. },
+                ..
+            } if !want_line => {}
+            e => panic!("mode {mode}: {e}"),
+        }
+    }
+    // NaN positions.
+    let mut doc = with_mode(2);
+    doc.bin[0..4].copy_from_slice(&f32::NAN.to_le_bytes());
+    assert!(matches!(
+        doc.load().unwrap_err(),
+        LoadError::Mesh {
+            source: MeshError::NonFinitePosition { vertex: 0 },
+            ..
+        }
+    ));
+    // A count beyond the budget, refused before the indices are read.
+    let mut doc = with_mode(0);
+    doc.accessors = doc.accessors.replace(
+        r#""count":3,"type":"SCALAR""#,
+        r#""count":4000000000,"type":"SCALAR""#,
+    );
+    let err = doc.load().unwrap_err();
+    assert!(
+        matches!(err, LoadError::TooLarge { what, .. } if what.contains("points")),
+        "{err}"
+    );
+    // One index of a LINE_LOOP: no segment, so nothing to load.
+    let mut doc = with_mode(2);
+    doc.accessors = doc
+        .accessors
+        .replace(r#""count":3,"type":"SCALAR""#, r#""count":1,"type":"SCALAR""#);
+    assert!(matches!(
+        doc.load().unwrap_err(),
+        LoadError::NoGeometry { .. }
+    ));
 }
