@@ -169,7 +169,7 @@ pub fn pick_lines(
 }
 
 /// A mesh of `n` random segments within `[−1, 1]³` (about one in eight of
-/// zero length), a polyline through them, and `n` points.
+/// zero length), a polyline through them, and `2n` points.
 pub fn random_wires(rng: &mut Rng, n: usize) -> Mesh {
     let mut positions = Vec::new();
     let mut lines = Vec::new();
@@ -187,7 +187,7 @@ pub fn random_wires(rng: &mut Rng, n: usize) -> Mesh {
     let chained: Vec<[u32; 2]> = (1..positions.len() as u32).map(|i| [i - 1, i]).collect();
     lines.extend(chained.into_iter().step_by(3));
     let first_point = positions.len() as u32;
-    positions.extend((0..n).map(|_| rng.vec3(-1.0, 1.0)));
+    positions.extend((0..2 * n).map(|_| rng.vec3(-1.0, 1.0)));
     let points = (first_point..positions.len() as u32).collect();
     Mesh::from_primitives(positions, Vec::new(), lines, points).unwrap()
 }

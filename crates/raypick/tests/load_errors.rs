@@ -675,7 +675,10 @@ fn hostile_line_and_point_primitives_are_typed_errors() {
                 ..
             } if want_line => {}
             LoadError::Mesh {
-                source: MeshError::PointIndexOutOfRange { point: 1, index: 9, .. },
+                source:
+                    MeshError::PointIndexOutOfRange {
+                        point: 1, index: 9, ..
+                    },
                 ..
             } if !want_line => {}
             e => panic!("mode {mode}: {e}"),
@@ -704,9 +707,10 @@ fn hostile_line_and_point_primitives_are_typed_errors() {
     );
     // One index of a LINE_LOOP: no segment, so nothing to load.
     let mut doc = with_mode(2);
-    doc.accessors = doc
-        .accessors
-        .replace(r#""count":3,"type":"SCALAR""#, r#""count":1,"type":"SCALAR""#);
+    doc.accessors = doc.accessors.replace(
+        r#""count":3,"type":"SCALAR""#,
+        r#""count":1,"type":"SCALAR""#,
+    );
     assert!(matches!(
         doc.load().unwrap_err(),
         LoadError::NoGeometry { .. }

@@ -108,7 +108,13 @@ fn case(seed: u64, camera_kind: usize, through: bool) -> Result<Option<bool>, Te
             );
             if let (LinePick::Line(h), LineWant::Line(_, s)) = (g, w.what) {
                 prop_assert!((0.0..=1.0).contains(&h.param));
-                prop_assert!((h.param as f64 - s).abs() < 1e-4, "seed {}: {:?} vs {:?}", seed, g, w);
+                prop_assert!(
+                    (h.param as f64 - s).abs() < 1e-4,
+                    "seed {}: {:?} vs {:?}",
+                    seed,
+                    g,
+                    w
+                );
             }
         }
         _ => prop_assert!(false, "seed {}: {:?} vs {:?}", seed, got, want),
@@ -159,7 +165,11 @@ fn a_segment_across_the_view_is_hit_at_its_point_nearest_the_cursor_ray() {
     // The x axis from −2 to 2 seen from (0, 0, 5): it projects onto the
     // image's middle row; the cursor 3 px below the centre is 3 px from it
     // and the point is the origin (param 0.5), for both projections.
-    let scene = wires(vec![Vec3::new(-2.0, 0.0, 0.0), Vec3::new(2.0, 0.0, 0.0)], vec![[0, 1]], vec![]);
+    let scene = wires(
+        vec![Vec3::new(-2.0, 0.0, 0.0), Vec3::new(2.0, 0.0, 0.0)],
+        vec![[0, 1]],
+        vec![],
+    );
     for projection in [
         Projection::Perspective { fov_y: 0.8 },
         Projection::Orthographic { height: 4.0 },
@@ -171,7 +181,10 @@ fn a_segment_across_the_view_is_hit_at_its_point_nearest_the_cursor_ray() {
         };
         assert_eq!(h.segment, 0);
         assert!((h.pixel_distance - 3.0).abs() < 1e-3, "{h:?}");
-        assert!((h.param - 0.5).abs() < 1e-5 && h.point.length() < 1e-4, "{h:?}");
+        assert!(
+            (h.param - 0.5).abs() < 1e-5 && h.point.length() < 1e-4,
+            "{h:?}"
+        );
         // Beyond the radius: nothing.
         assert!(scene
             .pick_lines(&camera, 320.0, 250.0, 640, 480, &s.with_radius(9.0))
@@ -189,7 +202,10 @@ fn a_segment_through_the_eye_is_picked_by_its_part_in_front() {
         vec![[0, 1]],
         vec![],
     );
-    let camera = look(Vec3::new(0.0, 0.0, 5.0), Projection::Perspective { fov_y: 0.8 });
+    let camera = look(
+        Vec3::new(0.0, 0.0, 5.0),
+        Projection::Perspective { fov_y: 0.8 },
+    );
     let image = Image {
         camera: &camera,
         width: 640,
@@ -206,7 +222,10 @@ fn a_segment_through_the_eye_is_picked_by_its_part_in_front() {
             panic!("y {y}: {got:?} vs {want:?}");
         };
         assert!(h.point.z < 5.0 - 0.1 + 1e-4, "{h:?}");
-        assert!((h.pixel_distance as f64 - w.distance).abs() < 1e-4, "{h:?} {w:?}");
+        assert!(
+            (h.pixel_distance as f64 - w.distance).abs() < 1e-4,
+            "{h:?} {w:?}"
+        );
         assert!(h.point.as_dvec3().distance(w.point) < 1e-4, "{h:?} {w:?}");
     }
     // Wholly behind the eye: nothing.
@@ -226,14 +245,20 @@ fn a_segment_through_the_eye_is_picked_by_its_part_in_front() {
 fn zero_length_segments_and_points_are_picked_like_points() {
     let p = Vec3::new(0.5, 0.25, 0.0);
     let scene = wires(vec![p, p, Vec3::new(-1.0, 0.0, 0.0)], vec![[0, 1]], vec![2]);
-    let camera = look(Vec3::new(0.0, 0.0, 5.0), Projection::Orthographic { height: 4.0 });
+    let camera = look(
+        Vec3::new(0.0, 0.0, 5.0),
+        Projection::Orthographic { height: 4.0 },
+    );
     // Orthographic 4 units over 480 px: 120 px per unit; (0.5, 0.25) is at
     // pixel (380, 210).
     let s = LinePickSettings::default();
     let Some(LinePick::Line(h)) = scene.pick_lines(&camera, 383.0, 214.0, 640, 480, &s) else {
         panic!("no line");
     };
-    assert!((h.pixel_distance - 5.0).abs() < 1e-3 && h.param == 0.0, "{h:?}");
+    assert!(
+        (h.pixel_distance - 5.0).abs() < 1e-3 && h.param == 0.0,
+        "{h:?}"
+    );
     assert!(h.point.distance(p) < 1e-6);
     // The point (−1, 0, 0) is at pixel (200, 240).
     let Some(LinePick::Point(q)) = scene.pick_lines(&camera, 200.0, 236.0, 640, 480, &s) else {
@@ -262,7 +287,11 @@ fn a_line_behind_a_wall_is_picked_only_through_and_the_triangle_wins_the_primiti
     let wall = scene.add_model(Model::new(wall));
     let wall = scene.add_instance(wall, Affine3A::IDENTITY).unwrap();
     let behind = Mesh::from_primitives(
-        vec![Vec3::new(-0.5, 0.0, -1.0), Vec3::new(0.5, 0.0, -1.0), Vec3::new(0.6, 0.6, 1.0)],
+        vec![
+            Vec3::new(-0.5, 0.0, -1.0),
+            Vec3::new(0.5, 0.0, -1.0),
+            Vec3::new(0.6, 0.6, 1.0),
+        ],
         Vec::new(),
         vec![[0, 1]],
         vec![2],
@@ -270,11 +299,23 @@ fn a_line_behind_a_wall_is_picked_only_through_and_the_triangle_wins_the_primiti
     .unwrap();
     let behind = scene.add_model(Model::new(behind));
     let lines = scene.add_instance(behind, Affine3A::IDENTITY).unwrap();
-    let camera = look(Vec3::new(0.0, 0.0, 5.0), Projection::Perspective { fov_y: 0.8 });
+    let camera = look(
+        Vec3::new(0.0, 0.0, 5.0),
+        Projection::Perspective { fov_y: 0.8 },
+    );
     let s = LinePickSettings::default();
-    assert!(scene.pick_lines(&camera, 320.5, 242.0, 640, 480, &s).is_none());
+    assert!(scene
+        .pick_lines(&camera, 320.5, 242.0, 640, 480, &s)
+        .is_none());
     let through = scene
-        .pick_lines(&camera, 320.5, 242.0, 640, 480, &s.with_occlusion(Occlusion::Through))
+        .pick_lines(
+            &camera,
+            320.5,
+            242.0,
+            640,
+            480,
+            &s.with_occlusion(Occlusion::Through),
+        )
         .unwrap();
     assert!(matches!(through, LinePick::Line(h) if h.instance == lines && h.segment == 0));
     let rays = RayCastSettings::default();
@@ -300,14 +341,30 @@ fn a_line_behind_a_wall_is_picked_only_through_and_the_triangle_wins_the_primiti
 #[test]
 fn non_finite_input_and_scenes_without_lines_find_nothing() {
     let scene = wires(vec![Vec3::ZERO, Vec3::X], vec![[0, 1]], vec![0]);
-    let camera = look(Vec3::new(0.0, 0.0, 5.0), Projection::Perspective { fov_y: 0.8 });
+    let camera = look(
+        Vec3::new(0.0, 0.0, 5.0),
+        Projection::Perspective { fov_y: 0.8 },
+    );
     let s = LinePickSettings::default();
-    assert!(scene.pick_lines(&camera, f32::NAN, 0.0, 640, 480, &s).is_none());
-    assert!(scene.pick_lines(&camera, 320.0, 240.0, 640, 480, &s.with_radius(-1.0)).is_none());
     assert!(scene
-        .pick_lines(&camera, 320.0, 240.0, 640, 480, &s.with_radius(f32::INFINITY))
+        .pick_lines(&camera, f32::NAN, 0.0, 640, 480, &s)
         .is_none());
-    assert!(scene.pick_lines(&camera, 320.0, 240.0, 0, 480, &s).is_none());
+    assert!(scene
+        .pick_lines(&camera, 320.0, 240.0, 640, 480, &s.with_radius(-1.0))
+        .is_none());
+    assert!(scene
+        .pick_lines(
+            &camera,
+            320.0,
+            240.0,
+            640,
+            480,
+            &s.with_radius(f32::INFINITY)
+        )
+        .is_none());
+    assert!(scene
+        .pick_lines(&camera, 320.0, 240.0, 0, 480, &s)
+        .is_none());
     let triangles = raypick::default_scene();
     assert!(triangles
         .pick_lines(&camera, 320.0, 240.0, 640, 480, &s.with_radius(1000.0))
