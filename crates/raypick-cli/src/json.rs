@@ -123,7 +123,7 @@ impl HitLine {
 }
 
 /// Where an instance came from (`Code` for one the scene no longer has).
-fn source_of(instance: InstanceId, scene: &Scene) -> Source {
+pub fn source_of(instance: InstanceId, scene: &Scene) -> Source {
     scene.instance(instance).map_or(Source::Code, |i| i.source)
 }
 

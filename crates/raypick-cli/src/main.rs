@@ -11,6 +11,7 @@ mod crosscheck_cmd;
 mod drag;
 mod idbuffer_cmd;
 mod json;
+mod lines_json;
 mod out_dir;
 mod pick;
 mod png_out;

@@ -5,6 +5,7 @@ use std::io::Write;
 use clap::{Args, ValueEnum};
 use glam::Vec3;
 use raypick::idbuffer::IdBufferSettings;
+use raypick::select::{LinePickSettings, PrimitiveHit};
 use raypick::{Camera, CameraError, Projection, RayCastSettings, Scene};
 
 use crate::args::{
@@ -12,6 +13,7 @@ use crate::args::{
     SceneArg,
 };
 use crate::json::{describe, to_line, HitLine};
+use crate::lines_json::{describe_line, describe_point, PrimitiveLine};
 
 /// Camera flags shared by the commands that look through a camera.
 #[derive(Args)]
@@ -130,13 +132,58 @@ pub struct PickArgs {
     /// nearest (--method ray).
     #[arg(long, value_name = "K")]
     cycle: Option<usize>,
+    /// Also pick line segments and points within PX pixels of the pixel
+    /// (visible ones only; one nearer in pixels wins, and any wins over the
+    /// triangle under the pixel); the JSON gains `kind`
+    /// (docs/json.md, `primitive-line`). --method ray, no --cycle.
+    #[arg(long, allow_hyphen_values = true, value_name = "PX", value_parser = parse_radius, conflicts_with = "cycle")]
+    lines_radius: Option<f32>,
     /// One JSON line, the same object as a line of `cast --json`.
     #[arg(long)]
     json: bool,
 }
 
+/// A radius in pixels: finite, not negative.
+fn parse_radius(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(r) if r.is_finite() && r >= 0.0 => Ok(r),
+        _ => Err(format!(
+            "`{s}` is not a radius in pixels (a finite number ≥ 0)"
+        )),
+    }
+}
+
+/// `pick --lines-radius`: triangles, lines and points together.
+fn run_with_lines(args: &PickArgs, radius: f32, out: &mut impl Write) -> Result<(), String> {
+    if args.method != MethodArg::Ray {
+        return Err("--lines-radius needs --method ray".into());
+    }
+    let (x, y) = args.camera.pixel_on_image("--pixel", args.pixel)?;
+    let scene = args.scene.load()?;
+    let camera = args.camera.camera(&scene)?;
+    let (w, h) = args.camera.size;
+    let rays = RayCastSettings::default().with_kernel(args.kernel.into());
+    let lines = LinePickSettings::default().with_radius(radius);
+    let hit = scene.pick_primitive(&camera, x, y, w, h, &lines, &rays);
+    let io = super::io_error;
+    if args.json {
+        let line = PrimitiveLine::new(hit.as_ref(), &scene);
+        return writeln!(out, "{}", to_line(&line)?).map_err(io);
+    }
+    let text = match &hit {
+        None => "miss".to_string(),
+        Some(PrimitiveHit::Triangle(h)) => describe(h, &scene),
+        Some(PrimitiveHit::Line(h)) => describe_line(h, &scene),
+        Some(PrimitiveHit::Point(h)) => describe_point(h, &scene),
+    };
+    writeln!(out, "{text}").map_err(io)
+}
+
 /// Runs `pick`.
 pub fn run(args: &PickArgs, out: &mut impl Write) -> Result<(), String> {
+    if let Some(radius) = args.lines_radius {
+        return run_with_lines(args, radius, out);
+    }
     let (x, y) = args.camera.pixel_on_image("--pixel", args.pixel)?;
     let scene = args.scene.load()?;
     let camera = args.camera.camera(&scene)?;

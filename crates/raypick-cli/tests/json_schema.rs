@@ -72,6 +72,69 @@ fn every_subcommand_prints_the_objects_of_the_page() {
             check("ray-line", &line);
         }
     }
+    // pick --lines-radius: a segment, a point, a triangle and a miss on a
+    // triangle with a segment in front of it and a point at its apex.
+    let dir = temp_dir("json-schema-lines");
+    let obj = dir.join("lines.obj");
+    std::fs::write(
+        &obj,
+        "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\nv -2 0 1\nv 2 0 1\nl 4 5\np 3\n",
+    )
+    .unwrap();
+    let mut kinds = Vec::new();
+    for pixel in ["400,302", "400,160", "400,340", "1,1"] {
+        let args = [
+            "pick",
+            obj.to_str().unwrap(),
+            "--json",
+            "--eye",
+            "0,0,5",
+            "--target",
+            "0,0,0",
+            "--lines-radius",
+            "8",
+            "--pixel",
+            pixel,
+        ];
+        for line in lines(&args, "") {
+            check("primitive-line", &line);
+            kinds.push(support::json(&line)["kind"].clone());
+            // The keys after `kind` are the kind's own object.
+            for (kind, name) in [("line", "line-hit"), ("point", "point-hit")] {
+                let head = format!(r#"{{"ray":0,"hit":true,"kind":"{kind}","#);
+                if let Some(rest) = line.strip_prefix(&head) {
+                    check(name, &format!("{{{rest}"));
+                }
+            }
+        }
+    }
+    assert_eq!(
+        kinds,
+        [
+            serde_json::json!("line"),
+            serde_json::json!("point"),
+            serde_json::json!("triangle"),
+            serde_json::Value::Null
+        ]
+    );
+    // The same pixel without the flag: the `ray-line` it always was.
+    let plain = lines(
+        &[
+            "pick",
+            obj.to_str().unwrap(),
+            "--json",
+            "--eye",
+            "0,0,5",
+            "--target",
+            "0,0,0",
+            "--pixel",
+            "400,302",
+        ],
+        "",
+    );
+    check("ray-line", &plain[0]);
+    assert!(!plain[0].contains("kind"), "{}", plain[0]);
+    std::fs::remove_dir_all(&dir).ok();
     // cast, one hit and every hit: a hit, a miss, a comment.
     let rays = "-10 0.7 0 1 0 0\n# none\n0 100 0 0 1 0\n";
     let cast = lines(&["cast", "--rays", "-", "--json"], rays);
