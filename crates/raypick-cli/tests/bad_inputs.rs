@@ -142,6 +142,14 @@ fn files(dir: &Path) -> Vec<PathBuf> {
         ("junk.glb", b"glTF\x02\x00\x00\x00\xff\xff\xff\xff".to_vec()),
         ("truncated.glb", b"glT".to_vec()),
         ("unknown.ply", b"ply\n".to_vec()),
+        ("line_out_of_range.obj", b"v 0 0 0\nv 1 0 0\nl 1 9\n".to_vec()),
+        ("point_index_zero.obj", b"v 0 0 0\np 0\n".to_vec()),
+        ("nan_line.obj", b"v nan 0 0\nv 1 0 0\nl 1 2\n".to_vec()),
+        ("lines_only.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2 3 1\np 2\n".to_vec()),
+        (
+            "huge_points.gltf",
+            br#"{"asset":{"version":"2.0"},"accessors":[{"componentType":5126,"count":1000000000,"type":"VEC3"}],"meshes":[{"primitives":[{"attributes":{"POSITION":0},"mode":0}]}],"nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}]}"#.to_vec(),
+        ),
     ];
     let mut paths = Vec::new();
     for (name, bytes) in cases {
@@ -202,6 +210,13 @@ fn flag_cases() -> Vec<(Vec<String>, Vec<u8>)> {
         &["--kernel", "mt"],
         &["--method", "id-buffer", "--size", "16384,2048"],
         &["--method", "id-buffer", "--no-barycentrics"],
+        &["--lines-radius", "-1"],
+        &["--lines-radius", "nan"],
+        &["--lines-radius", "1e39"],
+        &["--lines-radius", "1e30"],
+        &["--lines-radius", "0"],
+        &["--lines-radius", "8", "--cycle", "1"],
+        &["--lines-radius", "8", "--method", "id-buffer"],
     ] {
         let pixel = if camera.contains(&"--size") {
             "0.5,0.5"
@@ -304,6 +319,7 @@ fn every_bad_input_ends_in_a_result_or_one_line() {
             vec!["scene", &f],
             vec!["scene", &f, "--json"],
             vec!["pick", &f, "--pixel", "400,300", "--json"],
+            vec!["pick", &f, "--pixel", "400,300", "--lines-radius", "50"],
             vec![
                 "render",
                 &f,
