@@ -1,14 +1,15 @@
 //! Editor selection on the built-in scene: cycle through the teapots under
 //! one pixel by clicking again, select by marquee and lasso in the three
-//! modes, and snap the cursor to the nearest visible vertex and edge.
+//! modes, snap the cursor to the nearest visible vertex and edge, and pick
+//! a line within a few pixels.
 //!
 //! Run: `cargo run --example select`
 
-use glam::{Vec2, Vec3};
-use raypick::select::{Feature, Occlusion, Snap, SnapSettings};
+use glam::{Affine3A, Vec2, Vec3};
+use raypick::select::{Feature, LinePickSettings, Occlusion, PrimitiveHit, Snap, SnapSettings};
 use raypick::{
-    default_scene, Camera, Projection, RayCastSettings, Region, SelectCycle, SelectMode,
-    SelectSettings,
+    default_scene, Camera, Mesh, Model, Projection, RayCastSettings, Region, SelectCycle,
+    SelectMode, SelectSettings,
 };
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -100,6 +101,42 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 );
             }
             None => println!("snap {what}: nothing within 10 px"),
+        }
+    }
+
+    // Lines and points are scene content too (glTF LINES/POINTS, OBJ l/p):
+    // a gizmo axis across the row above the teapots and a marker at its
+    // end, picked within 8 pixels of the cursor, hidden by what is in front.
+    let mut scene = scene;
+    let gizmo = Mesh::from_primitives(
+        vec![Vec3::new(-6.0, 2.2, 0.0), Vec3::new(6.0, 2.2, 0.0)],
+        Vec::new(),
+        vec![[0, 1]],
+        vec![1],
+    )?;
+    let gizmo = scene.add_model(Model::new(gizmo));
+    scene.add_instance(gizmo, Affine3A::IDENTITY)?;
+    let lines = LinePickSettings::default().with_radius(8.0);
+    let middle = Vec3::new(0.0, 2.2, 0.0);
+    if let Some(at) = camera.project(middle, width, height) {
+        match scene.pick_primitive(
+            &camera,
+            at.x + 3.0,
+            at.y + 3.0,
+            width,
+            height,
+            &lines,
+            &settings,
+        ) {
+            Some(PrimitiveHit::Line(h)) => println!(
+                "line: instance {} segment {} at param {:.3}, {:.4} ({:.2} px away)",
+                h.instance.0, h.segment, h.param, h.point, h.pixel_distance
+            ),
+            Some(PrimitiveHit::Point(h)) => {
+                println!("point: instance {} point {}", h.instance.0, h.point_index)
+            }
+            Some(PrimitiveHit::Triangle(h)) => println!("triangle of instance {}", h.instance.0),
+            None => println!("nothing near the gizmo"),
         }
     }
     Ok(())
