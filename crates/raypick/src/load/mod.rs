@@ -145,7 +145,9 @@ pub struct LoadTimings {
 pub struct LoadedScene {
     /// The scene. OBJ: model `k` is the k-th model tobj returns (empty ones
     /// skipped), instanced once with the identity and
-    /// [`Source::Model`]`{ model: k }`. glTF: one model per mesh primitive
+    /// [`Source::Model`]`{ model: k }`; the file's line and point elements,
+    /// if any, are one more model after them (`k` = the number of tobj's
+    /// models). glTF: one model per mesh primitive
     /// reached from the scene, shared by every instance of it; one instance
     /// per (node, primitive) and per EXT_mesh_gpu_instancing entry, with
     /// [`Source::Gltf`]. Instance ids follow the file: glTF nodes depth

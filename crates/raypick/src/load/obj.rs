@@ -1,6 +1,6 @@
 //! Wavefront OBJ through `tobj` with `GPU_LOAD_OPTIONS` semantics: faces
-//! triangulated, one index per vertex (position, UV and normal unified),
-//! points and lines dropped.
+//! triangulated, one index per vertex (position, UV and normal unified);
+//! line and point elements read apart (below).
 //!
 //! - Triangle order is the file's face order; a polygon `v0 v1 … vn` becomes
 //!   the fan `(v0, v_{i+1}, v_{i+2})`, so `Hit::triangle` counts the file's
@@ -363,7 +363,8 @@ fn first_failing_line(text: &str, error: tobj::LoadError) -> Option<usize> {
     Some(lo)
 }
 
-/// Checks every face (`f`) and line (`l`) index before tobj sees it, with
+/// Checks every face (`f`) index before tobj sees it (line elements are
+/// blanked by then and checked by [`read_wires`]), with
 /// tobj's own rules for relative indices (counted from the `v`/`vt`/`vn`
 /// lines read so far).
 ///
@@ -389,7 +390,7 @@ fn check_face_indices(bytes: &[u8]) -> Result<(), (usize, tobj::LoadError)> {
             Some("v") => counts[0] += 1,
             Some("vt") => counts[1] += 1,
             Some("vn") => counts[2] += 1,
-            Some("f" | "l") => {
+            Some("f") => {
                 for word in words {
                     for (kind, part) in word.split('/').enumerate().take(3) {
                         // Unparsable parts are tobj's FaceParseError.
