@@ -627,7 +627,8 @@ fn line_and_point_modes_load_in_specification_order() {
     // Indices 0, 1, 2: by the specification (glTF 2.0 §3.7.2.1), POINTS are
     // v_i, LINES pairs (v_0, v_1) (v_2 left over), LINE_STRIP (v_i, v_{i+1}),
     // LINE_LOOP the strip and (v_2, v_0).
-    let cases: [(u32, &[[u32; 2]], &[u32]); 4] = [
+    type Case = (u32, &'static [[u32; 2]], &'static [u32]);
+    let cases: [Case; 4] = [
         (0, &[], &[0, 1, 2]),
         (1, &[[0, 1]], &[]),
         (2, &[[0, 1], [1, 2], [2, 0]], &[]),

@@ -123,7 +123,7 @@ fn case(seed: u64, camera_kind: usize, through: bool) -> Result<Option<bool>, Te
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(200))]
+    #![proptest_config(ProptestConfig::with_cases(1000))]
     #[test]
     fn line_picks_agree_with_brute_force(seed in any::<u64>(), camera in 0usize..3, through in any::<bool>()) {
         case(seed, camera, through)?;
