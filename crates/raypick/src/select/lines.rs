@@ -154,9 +154,8 @@ impl Scene {
     /// plane; a point counts when in front of it.
     ///
     /// The top level, instance spheres and each model's BVH over its
-    /// segments and points are culled by the frustum of a square around the
-    /// cursor, 1 pixel across first and growing 4× up to the radius until
-    /// something is found; what is left is projected exactly (f64).
+    /// segments and points are culled by the frustum of the square of that
+    /// radius around the cursor; what is left is projected exactly (f64).
     /// With [`Occlusion::Visible`] (the default) the candidates are tried
     /// nearest first until one is seen: the ray from the camera through the
     /// candidate's world point meets no triangle before it (as
@@ -179,32 +178,10 @@ impl Scene {
             return None;
         }
         let view = settings.select.view(self, camera, width, height)?;
-        // Nearest first by rings, as snapping does: everything within `r` is
-        // gathered, so the nearest seen one among it is the nearest seen one
-        // overall if any within `r` is seen.
-        let mut r = radius.min(1.0);
-        loop {
-            let best = self.first_seen(&view, cursor, r, settings);
-            if best.is_some() || r >= radius {
-                return best;
-            }
-            r = (r * 4.0).min(radius);
-        }
-    }
-
-    /// The first candidate within `radius` pixels the camera sees (any,
-    /// with [`Occlusion::Through`]), as a pick.
-    fn first_seen(
-        &self,
-        view: &View,
-        cursor: DVec2,
-        radius: f64,
-        settings: &LinePickSettings,
-    ) -> Option<LinePick> {
-        let found = self.line_candidates(view, cursor, radius)?;
+        let found = self.line_candidates(&view, cursor, radius)?;
         found.into_iter().find_map(|c| {
             let seen = settings.occlusion == Occlusion::Through
-                || self.sees(view, c.point, &settings.select);
+                || self.sees(&view, c.point, &settings.select);
             seen.then(|| {
                 let (instance, point) = (InstanceId(c.instance), c.point.as_vec3());
                 let pixel_distance = c.distance as f32;
