@@ -34,6 +34,9 @@ pub struct LinePickWant {
     pub distance: f64,
     /// View depth of the point.
     pub depth: f64,
+    /// A segment that crosses the near plane (only its part in front was
+    /// projected).
+    pub clipped: bool,
 }
 
 /// Whether `p` is seen: no triangle of the scene meets the segment from the
@@ -137,6 +140,7 @@ pub fn pick_lines(
                 point,
                 distance,
                 depth: -image.view(point).z,
+                clipped: (s0, s1) != (0.0, 1.0),
             });
         }
         for (k, &v) in mesh.points().iter().enumerate() {
@@ -149,6 +153,7 @@ pub fn pick_lines(
                     point: p,
                     distance: image.pixel(view).distance(cursor),
                     depth: -view.z,
+                    clipped: false,
                 });
             }
         }

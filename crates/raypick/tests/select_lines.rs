@@ -37,9 +37,15 @@ fn settings(radius: f64, through: bool) -> LinePickSettings<'static> {
         .with_select(SelectSettings::default().with_near(NEAR as f32))
 }
 
-/// One random case; `Ok(Some(hit is a line))` when the oracle found
-/// something.
-fn case(seed: u64, camera_kind: usize, through: bool) -> Result<Option<bool>, TestCaseError> {
+/// What the oracle found in one case.
+#[derive(Clone, Copy, PartialEq)]
+enum Found {
+    Line { clipped: bool },
+    Point,
+}
+
+/// One random case; what the oracle found, if anything.
+fn case(seed: u64, camera_kind: usize, through: bool) -> Result<Option<Found>, TestCaseError> {
     let mut rng = Rng::new(seed);
     let n = 2 + rng.below(5);
     let wires = 2 + rng.below(5);
@@ -119,7 +125,10 @@ fn case(seed: u64, camera_kind: usize, through: bool) -> Result<Option<bool>, Te
         }
         _ => prop_assert!(false, "seed {}: {:?} vs {:?}", seed, got, want),
     }
-    Ok(want.map(|w| matches!(w.what, LineWant::Line(..))))
+    Ok(want.map(|w| match w.what {
+        LineWant::Line(..) => Found::Line { clipped: w.clipped },
+        LineWant::Point(_) => Found::Point,
+    }))
 }
 
 proptest! {
@@ -131,20 +140,21 @@ proptest! {
 }
 
 #[test]
-fn the_random_cases_find_lines_and_points_and_occlusion_matters() {
+fn the_random_cases_find_lines_points_and_near_plane_crossings_and_occlusion_matters() {
     // Guards the property test against vacuous cases.
-    let (mut lines, mut points, mut hidden) = (0, 0, 0);
-    for seed in 0..200u64 {
+    let (mut lines, mut clipped, mut points, mut hidden) = (0, 0, 0, 0);
+    for seed in 0..400u64 {
         let kind = seed as usize % 3;
         let a = case(seed, kind, true).unwrap();
         let b = case(seed, kind, false).unwrap();
-        lines += (a == Some(true)) as usize;
-        points += (a == Some(false)) as usize;
+        lines += matches!(a, Some(Found::Line { .. })) as usize;
+        clipped += (a == Some(Found::Line { clipped: true })) as usize;
+        points += (a == Some(Found::Point)) as usize;
         hidden += (a.is_some() && b.is_none()) as usize;
     }
     assert!(
-        lines >= 30 && points >= 10 && hidden >= 3,
-        "{lines} lines, {points} points, {hidden} hidden"
+        lines >= 60 && clipped >= 3 && points >= 20 && hidden >= 6,
+        "{lines} lines ({clipped} crossing the near plane), {points} points, {hidden} hidden"
     );
 }
 
