@@ -30,6 +30,7 @@
 
 mod backend;
 mod convert;
+pub mod editor;
 mod normal;
 mod ray_cast;
 mod sync;
