@@ -1,0 +1,1 @@
+//! Click-cycling, the trackball drag and the marquee.
