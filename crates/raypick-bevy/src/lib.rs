@@ -11,6 +11,10 @@
 //! `RayCastBackfaces`). Systems cast their own rays with [`RaypickRayCast`],
 //! which answers with raypick's full [`Hit`](raypick::Hit).
 //!
+//! [`editor`] is an editor's interaction on top (hover, click-cycling
+//! selection, trackball drag, tangent frames, marquee), without a renderer:
+//! the example `editor` (feature `editor`) draws it in a window.
+//!
 //! It needs `bevy_picking`'s `PickingPlugin` and an asset plugin for
 //! `Assets<Mesh>`, as Bevy's backend does.
 //!

@@ -170,7 +170,7 @@ pub enum EditorGesture {
     /// Dragging the selection.
     Dragging {
         /// The drag.
-        drag: SelectionDrag,
+        drag: Box<SelectionDrag>,
         /// The last pointer pixel.
         last: Vec2,
     },
@@ -274,7 +274,10 @@ pub fn handle_pointer_input(
                         Some(mut drag) => {
                             drag.update(at, p);
                             apply(&drag, &globals, &mut transforms);
-                            EditorGesture::Dragging { drag, last: p }
+                            EditorGesture::Dragging {
+                                drag: Box::new(drag),
+                                last: p,
+                            }
                         }
                         None => EditorGesture::Idle,
                     };

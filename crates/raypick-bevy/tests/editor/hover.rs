@@ -118,3 +118,54 @@ fn tangent_frame_is_the_hits_frame() {
     }
     assert!(checked > 20, "{checked} pixels over the sphere");
 }
+
+/// A camera drawing into a viewport at (100, 40) of a larger target: the
+/// pointer's position is taken into the viewport's pixels, so the box at
+/// the view's centre is under the viewport's centre, not the target's.
+#[test]
+fn pointer_positions_are_taken_into_the_viewport() {
+    let (mut app, camera) = editor_app(Vec3::ZERO, Vec3::NEG_Z);
+    let cube = add_mesh(&mut app, shapes().remove(1));
+    let e = spawn(&mut app, &cube, Transform::from_xyz(0.0, 0.0, -20.0));
+    let cam = app
+        .world_mut()
+        .query_filtered::<Entity, bevy_ecs::query::With<raypick_bevy::editor::EditorCamera>>()
+        .single(app.world())
+        .expect("one editor camera");
+    let origin = Vec2::new(100.0, 40.0);
+    app.world_mut().entity_mut(cam).insert((
+        bevy_camera::Camera {
+            viewport: Some(bevy_camera::Viewport {
+                physical_position: origin.as_uvec2(),
+                physical_size: bevy_math::UVec2::new(WIDTH, HEIGHT),
+                ..Default::default()
+            }),
+            ..Default::default()
+        },
+        bevy_camera::RenderTarget::None {
+            size: bevy_math::UVec2::new(1000, 700),
+        },
+    ));
+    app.update();
+    let view = app
+        .world()
+        .resource::<raypick_bevy::editor::EditorView>()
+        .0
+        .expect("a view");
+    assert_eq!(
+        (view.width, view.height, view.origin),
+        (WIDTH, HEIGHT, origin.as_uvec2())
+    );
+    // The box's 1.5 × 1 front face at distance 19.75 is about 43 × 29 px
+    // on screen: the target's centre, (100, 40) px off, misses it.
+    let centre = Vec2::new(WIDTH as f32, HEIGHT as f32) / 2.0;
+    for (pointer, expected) in [(origin + centre, Some(e)), (centre, None)] {
+        move_to(&mut app, pointer);
+        assert_eq!(hovered(&app).map(|h| h.0), expected, "pointer at {pointer}");
+    }
+    let at = camera
+        .project(Vec3::new(0.7, 0.45, -19.75), WIDTH, HEIGHT)
+        .expect("in front");
+    move_to(&mut app, origin + at);
+    assert_eq!(hovered(&app).map(|h| h.0), Some(e), "near the corner");
+}
