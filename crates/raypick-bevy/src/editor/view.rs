@@ -100,20 +100,17 @@ fn viewport(camera: &BevyCamera, target: Option<&RenderTarget>) -> Option<(URect
     }
 }
 
+/// What [`update_view`] reads of a camera.
+type CameraParts<'a> = (
+    Entity,
+    &'a BevyCamera,
+    &'a GlobalTransform,
+    &'a BevyProjection,
+    Option<&'a RenderTarget>,
+);
+
 /// Sets [`EditorView`] from the first active [`EditorCamera`].
-pub fn update_view(
-    mut view: ResMut<EditorView>,
-    cameras: Query<
-        (
-            Entity,
-            &BevyCamera,
-            &GlobalTransform,
-            &BevyProjection,
-            Option<&RenderTarget>,
-        ),
-        With<EditorCamera>,
-    >,
-) {
+pub fn update_view(mut view: ResMut<EditorView>, cameras: Query<CameraParts, With<EditorCamera>>) {
     view.0 = cameras
         .iter()
         .filter(|(_, camera, ..)| camera.is_active)

@@ -264,7 +264,7 @@ fn marquee_selects_what_scene_select_says() {
         sizes.push(ours.len());
     }
     assert!(
-        sizes.iter().any(|&n| n == 0) && sizes.iter().any(|&n| n >= 3),
+        sizes.contains(&0) && sizes.iter().any(|&n| n >= 3),
         "{sizes:?}"
     );
 }
