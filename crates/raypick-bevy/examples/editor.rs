@@ -1,7 +1,7 @@
 //! A small editor over raypick picking: hover highlight, click to select
 //! (repeated clicks cycle through what is under the pointer), drag the
 //! selection to turn it with a trackball, the tangent frame at the hovered
-//! point, and a marquee (press on empty space and drag).
+//! point, and a marquee (press off the selection and drag).
 //!
 //! `cargo run -p raypick-bevy --example editor --features editor`
 //! (needs a window and a GPU). The interaction is
