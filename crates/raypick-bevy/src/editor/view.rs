@@ -15,7 +15,7 @@ use super::EditorCamera;
 /// editor camera, its viewport size is unknown, or its pose is not rigid.
 ///
 /// Pixels are raypick's (`(0, 0)` the viewport's top-left corner, `y`
-/// down, physical pixels); [`EditorView::pixel`] takes a pointer position
+/// down, physical pixels); [`ViewInfo::pixel`] takes a pointer position
 /// (logical pixels of the render target, as `bevy_picking`'s `Location`
 /// has it) there.
 #[derive(Resource, Clone, Copy, Debug, Default)]
