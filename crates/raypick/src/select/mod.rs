@@ -47,6 +47,7 @@
 //! ```
 
 mod cycle;
+mod ids;
 mod polygon;
 mod region;
 mod snap;

@@ -10,12 +10,13 @@ use std::ops::ControlFlow;
 use glam::{DVec2, Vec2};
 use thiserror::Error;
 
+use super::ids::IdSet;
 use super::polygon;
-use super::view::{clip_project, Accept, InstanceView, View};
+use super::view::{clip_project, Accept, InstanceView, Met, View};
 use crate::camera::Camera;
 use crate::model::Model;
 use crate::query::{Backfaces, InstanceFilter};
-use crate::scene::{InstanceId, Scene};
+use crate::scene::{Instance, InstanceId, Scene};
 
 /// A closed region of an image, in pixel coordinates as
 /// [`Camera::ray_through_pixel`] takes them (`(0, 0)` the top-left corner
@@ -295,19 +296,22 @@ impl Scene {
         let Some(view) = settings.view(self, camera, width, height) else {
             return Vec::new();
         };
-        let mut found: Vec<u32> = match settings.mode {
-            SelectMode::Touching => touching_instances(&view, region),
-            SelectMode::Enclosed => enclosed_instances(&view, region),
+        match settings.mode {
+            SelectMode::Touching => touching_instances(&view, region)
+                .iter()
+                .map(InstanceId)
+                .collect(),
+            SelectMode::Enclosed => enclosed_instances(&view, region)
+                .iter()
+                .map(InstanceId)
+                .collect(),
             SelectMode::Visible => {
                 super::visible::visible(&view, camera, width, height, region, settings, None)
                     .into_iter()
+                    .map(InstanceId)
                     .collect()
             }
-        };
-        // Each instance is visited once; ids ascending.
-        found.sort_unstable();
-        found.dedup();
-        found.into_iter().map(InstanceId).collect()
+        }
     }
 
     /// The mesh triangles of `instance` the region selects in
@@ -404,27 +408,41 @@ pub(crate) fn instance_touches(
     hit
 }
 
-/// The instances in view (the region's rectangle and the near plane cull
-/// top-level boxes, with boxes proven inside the region marked so) whose
-/// model is not empty and that `selects` takes, in the order met. `selects`
-/// gets the instance, its model and the region's rectangle test.
+/// The instances in view whose model is not empty and that lie under a
+/// top-level box proven inside the region (taken whole, with no test of
+/// their own) or that `selects` takes. The region's rectangle and the near
+/// plane cull the top-level boxes; `selects` gets the instance, its model
+/// and the region's rectangle test.
 fn instances_where(
     view: &View,
     region: &Region,
     mut selects: impl FnMut(&InstanceView<'_>, &Model, &dyn Fn(DVec2, DVec2) -> bool) -> bool,
-) -> Vec<u32> {
+) -> IdSet {
     let (lo, hi) = region.lo_hi();
-    let mut found = Vec::new();
+    let mut found = IdSet::new(view.scene.instances.len());
     let holds_rect = |a, b| region.holds_rect(a, b);
-    let _ = view.for_each_instance(
+    let has_triangles = |inst: &Instance| {
+        let model = &view.scene.models[inst.model.0 as usize];
+        !model.mesh().triangles().is_empty()
+    };
+    let _ = view.walk_instances(
         lo,
         hi,
         Some(&holds_rect),
         |_| false,
-        |inst| {
-            let model = &view.scene.models[inst.instance.model.0 as usize];
-            if !model.mesh().triangles().is_empty() && selects(&inst, model, &holds_rect) {
-                found.push(inst.index);
+        |met| {
+            match met {
+                Met::Held(index, inst) => {
+                    if has_triangles(inst) {
+                        found.insert(index);
+                    }
+                }
+                Met::Seen(inst) => {
+                    let model = &view.scene.models[inst.instance.model.0 as usize];
+                    if has_triangles(inst.instance) && selects(&inst, model, &holds_rect) {
+                        found.insert(inst.index);
+                    }
+                }
             }
             ControlFlow::Continue(())
         },
@@ -432,18 +450,17 @@ fn instances_where(
     found
 }
 
-fn touching_instances(view: &View, region: &Region) -> Vec<u32> {
+fn touching_instances(view: &View, region: &Region) -> IdSet {
     let (lo, hi) = region.lo_hi();
     instances_where(view, region, |inst, model, holds_rect| {
-        inst.inside
-            || view.box_inside(inst, &model.aabb(), holds_rect)
+        view.box_inside(inst, &model.aabb(), holds_rect)
             || instance_touches(view, inst, region, lo, hi, |_| false).is_some()
     })
 }
 
-fn enclosed_instances(view: &View, region: &Region) -> Vec<u32> {
+fn enclosed_instances(view: &View, region: &Region) -> IdSet {
     instances_where(view, region, |inst, model, holds_rect| {
-        if inst.inside || view.box_inside(inst, &model.aabb(), holds_rect) {
+        if view.box_inside(inst, &model.aabb(), holds_rect) {
             return true;
         }
         // Boxes wholly inside hold only triangles inside, all in front.

@@ -99,9 +99,15 @@ pub(crate) struct InstanceView<'a> {
     /// The rows of its model-space points, composed on first use (an
     /// instance under a box proven inside needs none).
     rows: OnceCell<Rows>,
-    /// Whether a top-level box around it was proven inside the region (so
-    /// all of it is, in front of the near plane).
-    pub inside: bool,
+}
+
+/// An instance as [`View::walk_instances`] meets it.
+pub(crate) enum Met<'a> {
+    /// Under a top-level box proven inside the region, so all of it is, in
+    /// front of the near plane: its index and instance.
+    Held(u32, &'a Instance),
+    /// Anywhere else: to be tested.
+    Seen(InstanceView<'a>),
 }
 
 impl InstanceView<'_> {
@@ -134,8 +140,8 @@ impl<'a> View<'a> {
     /// sphere may meet the frustum of the pixel rectangle `lo..hi`, except
     /// those `skip` names (before any work on them); `visit` may break.
     /// With `inside`, a top-level box whose projection [`View::box_inside`]
-    /// proves inside the region is not tested further, and the instances
-    /// under it come with [`InstanceView::inside`] set.
+    /// proves inside the region is not tested further (the instances under
+    /// it come like the others; [`View::walk_instances`] tells them apart).
     pub fn for_each_instance(
         &self,
         lo: DVec2,
@@ -143,6 +149,23 @@ impl<'a> View<'a> {
         inside: Option<&dyn Fn(DVec2, DVec2) -> bool>,
         skip: impl Fn(u32) -> bool,
         mut visit: impl FnMut(InstanceView<'_>) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        self.walk_instances(lo, hi, inside, skip, |met| match met {
+            Met::Held(index, instance) => visit(self.instance_view(index, instance)),
+            Met::Seen(inst) => visit(inst),
+        })
+    }
+
+    /// [`View::for_each_instance`], with the instances under a top-level
+    /// box proven inside the region as [`Met::Held`]: no view of them is
+    /// made, so a query that takes them whole pays a few loads each.
+    pub fn walk_instances(
+        &self,
+        lo: DVec2,
+        hi: DVec2,
+        inside: Option<&dyn Fn(DVec2, DVec2) -> bool>,
+        skip: impl Fn(u32) -> bool,
+        mut visit: impl FnMut(Met<'_>) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         let scene = self.scene;
         let rows = self.screen.world_rows();
@@ -163,27 +186,29 @@ impl<'a> View<'a> {
                     let Some(inst) = &scene.instances[index as usize] else {
                         continue;
                     };
-                    if skip(index)
-                        || !self.accept.accepts(InstanceId(index), inst.mask)
-                        || !(held
-                            || planes.may_meet_sphere(
-                                inst.world_sphere.center,
-                                inst.world_sphere.radius,
-                            ))
-                    {
+                    if skip(index) || !self.accept.accepts(InstanceId(index), inst.mask) {
                         continue;
                     }
-                    visit(InstanceView {
-                        index,
-                        instance: inst,
-                        screen: &self.screen,
-                        rows: OnceCell::new(),
-                        inside: held,
-                    })?;
+                    if held {
+                        visit(Met::Held(index, inst))?;
+                    } else if planes
+                        .may_meet_sphere(inst.world_sphere.center, inst.world_sphere.radius)
+                    {
+                        visit(Met::Seen(self.instance_view(index, inst)))?;
+                    }
                 }
                 ControlFlow::Continue(())
             },
         )
+    }
+
+    fn instance_view<'s>(&'s self, index: u32, instance: &'s Instance) -> InstanceView<'s> {
+        InstanceView {
+            index,
+            instance,
+            screen: &self.screen,
+            rows: OnceCell::new(),
+        }
     }
 
     /// The half-spaces of the rectangle `lo..hi` for an instance's
