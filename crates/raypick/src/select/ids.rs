@@ -20,6 +20,13 @@ impl IdSet {
         self.words[index as usize / 64] |= 1 << (index % 64);
     }
 
+    /// Whether `index` is in the set (false for one beyond its bound).
+    pub fn contains(&self, index: u32) -> bool {
+        self.words
+            .get(index as usize / 64)
+            .is_some_and(|w| w & (1 << (index % 64)) != 0)
+    }
+
     /// The indices, ascending.
     pub fn iter(&self) -> impl Iterator<Item = u32> + '_ {
         self.words.iter().enumerate().flat_map(|(w, &bits)| {
@@ -61,6 +68,13 @@ mod tests {
             want.sort_unstable();
             want.dedup();
             assert_eq!(set.iter().collect::<Vec<_>>(), want, "len {len}");
+            for i in 0..len as u32 + 70 {
+                assert_eq!(
+                    set.contains(i),
+                    want.binary_search(&i).is_ok(),
+                    "len {len}, {i}"
+                );
+            }
         }
     }
 }

@@ -1,152 +1,138 @@
 //! `Visible` selection at pixel resolution: the instances (or the
 //! triangles of one instance) that the ray through some pixel centre
-//! inside the region hits first, found by recursive tile subdivision.
+//! inside the region hits first, found instance by instance.
 //!
-//! A tile is skipped once the BVHs prove it adds nothing: every triangle
-//! that touches the frustum of its pixel centres (culled by the top-level
-//! and model BVHs, tested exactly) belongs to something already found.
-//! Every pixel ray's first hit is one of those triangles, so the tile's
-//! pixels can only repeat what is known: empty tiles and tiles covered by
-//! one found instance cost one culled walk, not one ray per pixel. Tiles
-//! that cannot be proven are split, down to a few pixels, whose rays are
-//! cast.
+//! A ray through a pixel centre can hit an instance only where it crosses
+//! the instance's model box, so the pixel centre lies in the box's
+//! projection: with every corner in front of the eye, the rectangle around
+//! the projected corners (the box is convex, and a perspective map keeps a
+//! convex set in front of the eye inside the hull of its corners' images).
+//! Each candidate instance in the region's frustum (culled by the top-level
+//! BVH and the instance spheres) casts the pixel rays of that footprint,
+//! nearest its centre first, until one hits it first; every ray's first hit
+//! is recorded, whoever it is, and no pixel is cast twice. An instance none
+//! of whose footprint's rays hit it first is hidden there (or falls
+//! between pixel centres): its footprint was cast in full, so the answer is
+//! what one ray per pixel centre gives, at a cost of about one ray per
+//! instance seen instead of one per pixel.
 
-use std::collections::{BTreeSet, HashSet};
-use std::ops::ControlFlow;
+use std::collections::BTreeSet;
 
-use glam::{DVec2, Vec3A};
+use glam::{DVec2, Vec3, Vec3A};
 
-use super::region::{instance_touches, Region, SelectSettings};
-use super::view::View;
+use super::ids::IdSet;
+use super::region::{Region, SelectSettings};
+use super::view::{InstanceView, View};
 use crate::camera::Camera;
 use crate::query::RayCastSettings;
 use crate::scene::InstanceId;
 
-/// Tiles of at most this many pixels are cast pixel by pixel.
-const LEAF_PIXELS: u32 = 16;
+/// How far (pixels) a footprint is grown beyond its projected corners: the
+/// rays are rounded to f32 and tested in f32, the footprint is computed in
+/// f64, and a hit within rounding of the box's edge must be inside it.
+const SLACK: f64 = 1.0 / 64.0;
 
-/// The spacing (pixels) of the rays cast before the tiles are tried: one
-/// pixel in 16, a sixteenth of the per-pixel cost, finds every instance
-/// that covers a 4×4 block.
-const SEED_STRIDE: u32 = 4;
-
-/// How far (pixels) a tile's frustum is grown beyond its outermost pixel
-/// centres: the rays are rounded to f32 and tested in f32, the proof runs
-/// in f64, and a triangle within rounding of the tile's edge must count.
-const TILE_SLACK: f64 = 1.0 / 64.0;
-
-/// The near plane of the proofs, relative to the rays' near plane: a little
-/// nearer, for the same reason.
+/// The near plane of the candidate cull, relative to the rays' near plane:
+/// a little nearer, for the same reason.
 const NEAR_SLACK: f64 = 1.0 - 1.0 / (1u64 << 20) as f64;
 
-/// What a first hit is recorded as: an instance (its triangle replaced by
-/// `u32::MAX`), or for the one instance whose triangles are asked for, the
-/// instance and triangle.
-fn key(instance: u32, triangle: u32, only: Option<InstanceId>) -> u64 {
-    let triangle = if only == Some(InstanceId(instance)) {
-        triangle
-    } else {
-        u32::MAX
-    };
-    ((instance as u64) << 32) | triangle as u64
-}
+/// A pixel not cast yet, in [`Pixels::first`].
+const UNCAST: u32 = u32::MAX;
+/// A pixel whose ray hits nothing, in [`Pixels::first`].
+const MISS: u32 = u32::MAX - 1;
 
-struct Search<'a, 'v> {
+/// The pixel rays of the region's bounding rectangle, cast on demand and
+/// remembered.
+struct Pixels<'a, 'v> {
     view: &'a View<'v>,
-    /// The same view with the proofs' near plane.
-    proof: View<'v>,
     camera: &'a Camera,
     size: (u32, u32),
     region: &'a Region,
     rays: RayCastSettings<'a>,
-    only: Option<InstanceId>,
-    found: HashSet<u64>,
+    /// The pixel columns and rows `x0..x1 × y0..y1` whose centres lie in
+    /// the region's bounding rectangle and the image.
+    x0: u32,
+    x1: u32,
+    y0: u32,
+    y1: u32,
+    /// Per pixel, row-major: the instance its ray hits first, [`MISS`], or
+    /// [`UNCAST`].
+    first: Vec<u32>,
+    /// Per pixel, for the triangles of one instance: the triangle hit.
+    triangle: Vec<u32>,
 }
 
-impl Search<'_, '_> {
-    /// Casts the ray through the centre of pixel `(x, y)` when it is in the
-    /// region, and records its first hit.
-    fn cast(&mut self, x: u32, y: u32) {
+impl Pixels<'_, '_> {
+    /// The first hit (instance, triangle) of the ray through the centre of
+    /// pixel `(x, y)` (in the rectangle), cast on first use; `None` when
+    /// the centre is outside the region or the ray hits nothing.
+    fn first_hit(&mut self, x: u32, y: u32) -> Option<(u32, u32)> {
+        let k = ((y - self.y0) * (self.x1 - self.x0) + (x - self.x0)) as usize;
+        if self.first[k] == UNCAST {
+            (self.first[k], self.triangle[k]) = self.cast(x, y).unwrap_or((MISS, 0));
+        }
+        (self.first[k] != MISS).then_some((self.first[k], self.triangle[k]))
+    }
+
+    fn cast(&self, x: u32, y: u32) -> Option<(u32, u32)> {
         let centre = DVec2::new(x as f64 + 0.5, y as f64 + 0.5);
         if !self.region.contains_f64(centre) {
-            return;
+            return None;
         }
         let (w, h) = self.size;
         let ray = self
             .camera
             .ray_through_pixel(x as f32 + 0.5, y as f32 + 0.5, w, h);
-        let origin = Vec3A::from(ray.origin);
-        let Some(t_min) = self.view.near_t(origin, Vec3A::from(ray.direction)) else {
-            return;
-        };
-        if let Some(hit) = self
+        let t_min = self
+            .view
+            .near_t(Vec3A::from(ray.origin), Vec3A::from(ray.direction))?;
+        let hit = self
             .view
             .scene
-            .cast_ray_bare(&ray, &self.rays.with_t_min(t_min))
-        {
-            self.found
-                .insert(key(hit.instance.0, hit.triangle, self.only));
-        }
+            .cast_ray_bare(&ray, &self.rays.with_t_min(t_min))?;
+        Some((hit.instance.0, hit.triangle))
     }
 
-    /// Whether some triangle touching the frustum of the pixel centres of
-    /// tile `x0..x1 × y0..y1` is not yet recorded.
-    fn unproven(&self, x0: u32, y0: u32, x1: u32, y1: u32) -> bool {
-        let lo = DVec2::new(x0 as f64 + 0.5, y0 as f64 + 0.5) - TILE_SLACK;
-        let hi = DVec2::new(x1 as f64 - 0.5, y1 as f64 - 0.5) + TILE_SLACK;
-        let Ok(tile) = Region::rect(lo.as_vec2(), hi.as_vec2()) else {
-            return false;
+    /// The pixels `(x0..x1, y0..y1)` of the rectangle whose centres lie in
+    /// the footprint of `inst`'s model box, and the one nearest its centre.
+    fn footprint(&self, view: &View, inst: &InstanceView) -> Option<([u32; 4], (u32, u32))> {
+        let model = &view.scene.models[inst.instance.model.0 as usize];
+        let b = model.aabb();
+        if !b.is_valid() {
+            return None;
+        }
+        let (mut lo, mut hi) = (DVec2::INFINITY, DVec2::NEG_INFINITY);
+        let mut behind = false;
+        for k in 0..8 {
+            let pick = |bit: usize, l: f32, h: f32| if k & bit == 0 { l } else { h };
+            let c = inst.rows().local_corner(Vec3::new(
+                pick(1, b.min.x, b.max.x),
+                pick(2, b.min.y, b.max.y),
+                pick(4, b.min.z, b.max.z),
+            ));
+            if !(c.h.z > 0.0) {
+                behind = true;
+                break;
+            }
+            lo = lo.min(c.pixel);
+            hi = hi.max(c.pixel);
+        }
+        let (fx, fy) = if behind {
+            // A box reaching behind the eye projects anywhere.
+            ((self.x0, self.x1), (self.y0, self.y1))
+        } else {
+            let (lo, hi) = (lo - SLACK, hi + SLACK);
+            let clamp = |(a, b): (u32, u32), (lo, hi): (u32, u32)| (a.max(lo), b.min(hi));
+            (
+                clamp(centres_in(lo.x, hi.x, u32::MAX), (self.x0, self.x1)),
+                clamp(centres_in(lo.y, hi.y, u32::MAX), (self.y0, self.y1)),
+            )
         };
-        let (lo, hi) = tile.lo_hi();
-        let found = &self.found;
-        let only = self.only;
-        let view = &self.proof;
-        let instance_found = |i: u32| found.contains(&key(i, u32::MAX, only));
-        view.for_each_instance(lo, hi, None, instance_found, |inst| {
-            let skip = |t: u32| found.contains(&key(inst.index, t, only));
-            match instance_touches(view, &inst, &tile, lo, hi, skip) {
-                Some(_) => ControlFlow::Break(()),
-                None => ControlFlow::Continue(()),
-            }
-        })
-        .is_break()
-    }
-
-    fn tile(&mut self, x0: u32, y0: u32, x1: u32, y1: u32) {
-        if x0 >= x1 || y0 >= y1 {
-            return;
+        if fx.0 >= fx.1 || fy.0 >= fy.1 {
+            return None;
         }
-        let corners = [
-            DVec2::new(x0 as f64 + 0.5, y0 as f64 + 0.5),
-            DVec2::new(x1 as f64 - 0.5, y0 as f64 + 0.5),
-            DVec2::new(x1 as f64 - 0.5, y1 as f64 - 0.5),
-            DVec2::new(x0 as f64 + 0.5, y1 as f64 - 0.5),
-        ];
-        // No pixel centre of the tile in the region.
-        if !self.region.meets(&corners) {
-            return;
-        }
-        let (w, h) = (x1 - x0, y1 - y0);
-        if w * h <= LEAF_PIXELS {
-            if self.unproven(x0, y0, x1, y1) {
-                for y in y0..y1 {
-                    for x in x0..x1 {
-                        self.cast(x, y);
-                    }
-                }
-            }
-            return;
-        }
-        // A ray at the middle first: what it finds may prove the tile.
-        let (xm, ym) = (x0 + w / 2, y0 + h / 2);
-        self.cast(xm, ym);
-        if !self.unproven(x0, y0, x1, y1) {
-            return;
-        }
-        self.tile(x0, y0, xm, ym);
-        self.tile(xm, y0, x1, ym);
-        self.tile(x0, ym, xm, y1);
-        self.tile(xm, ym, x1, y1);
+        let mid = ((fx.0 + fx.1) / 2, (fy.0 + fy.1) / 2);
+        Some(([fx.0, fx.1, fy.0, fy.1], mid))
     }
 }
 
@@ -175,11 +161,29 @@ pub(super) fn visible(
     let (lo, hi) = region.lo_hi();
     let (x0, x1) = centres_in(lo.x, hi.x, width);
     let (y0, y1) = centres_in(lo.y, hi.y, height);
+    let mut out = BTreeSet::new();
+    if x0 >= x1 || y0 >= y1 {
+        return out;
+    }
     let rays = RayCastSettings {
         backfaces: settings.backfaces,
         mask: settings.mask,
         filter: settings.filter,
         ..RayCastSettings::default()
+    };
+    let n = ((x1 - x0) * (y1 - y0)) as usize;
+    let mut pixels = Pixels {
+        view,
+        camera,
+        size: (width, height),
+        region,
+        rays,
+        x0,
+        x1,
+        y0,
+        y1,
+        first: vec![UNCAST; n],
+        triangle: vec![0; n],
     };
     let proof = View {
         scene: view.scene,
@@ -187,34 +191,40 @@ pub(super) fn visible(
         near: view.near * NEAR_SLACK,
         accept: view.accept,
     };
-    let mut search = Search {
-        view,
-        proof,
-        camera,
-        size: (width, height),
-        region,
-        rays,
-        only,
-        found: HashSet::new(),
-    };
-    // A sparse lattice of rays first, so that most instances in view are
-    // known before the first proof is tried (a proof fails on any
-    // instance not yet found, hidden ones included).
-    for y in (y0 + SEED_STRIDE / 2..y1).step_by(SEED_STRIDE as usize) {
-        for x in (x0 + SEED_STRIDE / 2..x1).step_by(SEED_STRIDE as usize) {
-            search.cast(x, y);
+    let mut found = IdSet::new(view.scene.instances.len());
+    // The pixel rectangle's frustum: what a ray of it can reach.
+    let (flo, fhi) = (
+        DVec2::new(x0 as f64 + 0.5, y0 as f64 + 0.5) - SLACK,
+        DVec2::new(x1 as f64 - 0.5, y1 as f64 - 0.5) + SLACK,
+    );
+    let skip = |i: u32| only.is_some_and(|id| id.0 != i);
+    let _ = proof.for_each_instance(flo, fhi, None, skip, |inst| {
+        if found.contains(inst.index) {
+            return std::ops::ControlFlow::Continue(());
         }
-    }
-    search.tile(x0, y0, x1, y1);
-    search
-        .found
-        .into_iter()
-        .filter_map(|k| {
-            let (instance, triangle) = ((k >> 32) as u32, k as u32);
-            match only {
-                None => Some(instance),
-                Some(id) => (id.0 == instance && triangle != u32::MAX).then_some(triangle),
+        let Some(([fx0, fx1, fy0, fy1], (mx, my))) = pixels.footprint(&proof, &inst) else {
+            return std::ops::ControlFlow::Continue(());
+        };
+        let centre = std::iter::once((mx, my));
+        let rest = (fy0..fy1).flat_map(|y| (fx0..fx1).map(move |x| (x, y)));
+        for (x, y) in centre.chain(rest) {
+            let Some((i, t)) = pixels.first_hit(x, y) else {
+                continue;
+            };
+            found.insert(i);
+            if only.is_some() {
+                // The triangles of one instance: its whole footprint.
+                if i == inst.index {
+                    out.insert(t);
+                }
+            } else if i == inst.index {
+                break;
             }
-        })
-        .collect()
+        }
+        std::ops::ControlFlow::Continue(())
+    });
+    if only.is_none() {
+        out.extend(found.iter());
+    }
+    out
 }
