@@ -2,11 +2,12 @@
 //! triangles of one instance) that the ray through some pixel centre
 //! inside the region hits first, found instance by instance.
 //!
-//! A ray through a pixel centre can hit an instance only where it crosses
-//! the instance's model box, so the pixel centre lies in the box's
-//! projection: with every corner in front of the eye, the rectangle around
-//! the projected corners (the box is convex, and a perspective map keeps a
-//! convex set in front of the eye inside the hull of its corners' images).
+//! A ray through a pixel centre can hit an instance only inside the
+//! instance's world sphere (rays are culled by it), so the pixel centre
+//! lies in the projection of the cube around the sphere: with every corner
+//! in front of the eye, in the rectangle around the projected corners (the
+//! cube is convex, and a perspective map keeps a convex set in front of
+//! the eye inside the hull of its corners' images).
 //! Each candidate instance in the region's frustum (culled by the top-level
 //! BVH and the instance spheres) casts the pixel rays of that footprint,
 //! nearest its centre first, until one hits it first; every ray's first hit
@@ -18,14 +19,15 @@
 
 use std::collections::BTreeSet;
 
-use glam::{DVec2, Vec3, Vec3A};
+use glam::{DVec2, DVec3, Vec3A};
 
 use super::ids::IdSet;
 use super::region::{Region, SelectSettings};
-use super::view::{InstanceView, View};
+use super::view::View;
 use crate::camera::Camera;
+use crate::idbuffer::Rows;
 use crate::query::RayCastSettings;
-use crate::scene::InstanceId;
+use crate::scene::{Instance, InstanceId};
 
 /// How far (pixels) a footprint is grown beyond its projected corners: the
 /// rays are rounded to f32 and tested in f32, the footprint is computed in
@@ -60,6 +62,8 @@ struct Pixels<'a, 'v> {
     first: Vec<u32>,
     /// Per pixel, for the triangles of one instance: the triangle hit.
     triangle: Vec<u32>,
+    /// The rows of world-space points.
+    world: Rows,
 }
 
 impl Pixels<'_, '_> {
@@ -94,31 +98,28 @@ impl Pixels<'_, '_> {
     }
 
     /// The pixels `(x0..x1, y0..y1)` of the rectangle whose centres lie in
-    /// the footprint of `inst`'s model box, and the one nearest its centre.
-    fn footprint(&self, view: &View, inst: &InstanceView) -> Option<([u32; 4], (u32, u32))> {
-        let model = &view.scene.models[inst.instance.model.0 as usize];
-        let b = model.aabb();
-        if !b.is_valid() {
-            return None;
-        }
+    /// the footprint of the cube around `inst`'s world sphere (which holds
+    /// every point a ray can hit it at: rays are culled by it), and the one
+    /// nearest the sphere's centre.
+    fn footprint(&self, inst: &Instance) -> Option<([u32; 4], (u32, u32))> {
+        let (c, r) = (
+            inst.world_sphere.center.as_dvec3(),
+            inst.world_sphere.radius as f64,
+        );
         let (mut lo, mut hi) = (DVec2::INFINITY, DVec2::NEG_INFINITY);
         let mut behind = false;
         for k in 0..8 {
-            let pick = |bit: usize, l: f32, h: f32| if k & bit == 0 { l } else { h };
-            let c = inst.rows().local_corner(Vec3::new(
-                pick(1, b.min.x, b.max.x),
-                pick(2, b.min.y, b.max.y),
-                pick(4, b.min.z, b.max.z),
-            ));
-            if !(c.h.z > 0.0) {
+            let pick = |bit: usize| if k & bit == 0 { -r } else { r };
+            let corner = self.world.corner(c + DVec3::new(pick(1), pick(2), pick(4)));
+            if !(corner.h.z > 0.0) {
                 behind = true;
                 break;
             }
-            lo = lo.min(c.pixel);
-            hi = hi.max(c.pixel);
+            lo = lo.min(corner.pixel);
+            hi = hi.max(corner.pixel);
         }
         let (fx, fy) = if behind {
-            // A box reaching behind the eye projects anywhere.
+            // A cube reaching behind the eye projects anywhere.
             ((self.x0, self.x1), (self.y0, self.y1))
         } else {
             let (lo, hi) = (lo - SLACK, hi + SLACK);
@@ -131,7 +132,14 @@ impl Pixels<'_, '_> {
         if fx.0 >= fx.1 || fy.0 >= fy.1 {
             return None;
         }
-        let mid = ((fx.0 + fx.1) / 2, (fy.0 + fy.1) / 2);
+        let centre = self.world.corner(c);
+        let mid = if behind || !(centre.h.z > 0.0) {
+            ((fx.0 + fx.1) / 2, (fy.0 + fy.1) / 2)
+        } else {
+            let at =
+                |p: f64, (a, b): (u32, u32)| ((p - 0.5).round().max(a as f64) as u32).min(b - 1);
+            (at(centre.pixel.x, fx), at(centre.pixel.y, fy))
+        };
         Some(([fx.0, fx.1, fy.0, fy.1], mid))
     }
 }
@@ -184,6 +192,7 @@ pub(super) fn visible(
         y1,
         first: vec![UNCAST; n],
         triangle: vec![0; n],
+        world: view.screen.world_rows(),
     };
     let proof = View {
         scene: view.scene,
@@ -202,7 +211,7 @@ pub(super) fn visible(
         if found.contains(inst.index) {
             return std::ops::ControlFlow::Continue(());
         }
-        let Some(([fx0, fx1, fy0, fy1], (mx, my))) = pixels.footprint(&proof, &inst) else {
+        let Some(([fx0, fx1, fy0, fy1], (mx, my))) = pixels.footprint(inst.instance) else {
             return std::ops::ControlFlow::Continue(());
         };
         let centre = std::iter::once((mx, my));
