@@ -111,7 +111,7 @@ impl Pixels<'_, '_> {
         for k in 0..8 {
             let pick = |bit: usize| if k & bit == 0 { -r } else { r };
             let corner = self.world.corner(c + DVec3::new(pick(1), pick(2), pick(4)));
-            if !(corner.h.z > 0.0) {
+            if !in_front(corner.h.z) {
                 behind = true;
                 break;
             }
@@ -133,7 +133,7 @@ impl Pixels<'_, '_> {
             return None;
         }
         let centre = self.world.corner(c);
-        let mid = if behind || !(centre.h.z > 0.0) {
+        let mid = if behind || !in_front(centre.h.z) {
             ((fx.0 + fx.1) / 2, (fy.0 + fy.1) / 2)
         } else {
             let at =
@@ -142,6 +142,11 @@ impl Pixels<'_, '_> {
         };
         Some(([fx.0, fx.1, fy.0, fy.1], mid))
     }
+}
+
+/// Whether a homogeneous `w` is in front of the eye (not NaN).
+fn in_front(w: f64) -> bool {
+    w > 0.0
 }
 
 /// The pixel rows or columns `first..last` whose centres `i + 0.5` lie in
