@@ -18,10 +18,12 @@
 //! the top-level boxes and instance spheres, and in each instance's model
 //! space for its BVH boxes; a box outside one of them is skipped. What is
 //! left is tested exactly, triangle by triangle, against the region (a
-//! rectangle, or a lasso polygon under the even-odd rule). `Visible`
-//! subdivides the region into tiles and casts pixel rays only in tiles
-//! where those tests cannot prove that every triangle the tile's rays could
-//! reach belongs to an instance already found.
+//! rectangle, or a lasso polygon under the even-odd rule); instances under
+//! a top-level box that projects inside the region are taken whole.
+//! `Visible` casts, for each instance in the region's frustum not yet
+//! found, the pixel rays inside the projection of its world sphere's cube,
+//! until one hits it first (every ray's first hit counts, and no pixel is
+//! cast twice): about one ray per instance seen, not one per pixel.
 //!
 //! ```
 //! use raypick::glam::{Vec2, Vec3};

@@ -283,8 +283,9 @@ impl Scene {
     /// each instance's sphere and model BVH are culled by the frustum of
     /// the region's bounding rectangle; the triangles left are clipped at
     /// the near plane, projected in f64 and tested exactly against the
-    /// region. [`SelectMode::Visible`] casts pixel rays only where the
-    /// BVHs cannot prove a tile adds nothing (see [`crate::select`]).
+    /// region. [`SelectMode::Visible`] casts the pixel rays of each
+    /// candidate instance's projected bounds until one hits it first (see
+    /// [`crate::select`]).
     pub fn select(
         &self,
         camera: &Camera,
@@ -376,36 +377,31 @@ impl Scene {
     }
 }
 
-/// Whether some triangle of `inst` whose key `skip` does not exclude
-/// touches `region`, with `lo..hi` the rectangle whose frustum culls the
-/// BVH (the region's bounds, or a tile's).
-pub(crate) fn instance_touches(
+/// Whether some triangle of `inst` touches `region` (the first found
+/// ends the walk), with `lo..hi` the region's bounds, whose frustum culls
+/// the BVH.
+fn instance_touches(
     view: &View,
     inst: &InstanceView,
     region: &Region,
     lo: DVec2,
     hi: DVec2,
-    skip: impl Fn(u32) -> bool,
-) -> Option<u32> {
+) -> bool {
     let planes = view.planes(inst, lo, hi);
-    let mut hit = None;
-    let _ = view.for_each_triangle(
+    view.for_each_triangle(
         inst,
         |b| planes.may_meet_box(b),
         |t| {
-            if skip(t) {
-                return ControlFlow::Continue(());
-            }
             let corners = view.triangle(inst, t).map(|p| inst.rows().local_corner(p));
             let (poly, n) = clip_project(corners, view.near);
             if region.meets(&poly[..n]) {
-                hit = Some(t);
-                return ControlFlow::Break(());
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
             }
-            ControlFlow::Continue(())
         },
-    );
-    hit
+    )
+    .is_break()
 }
 
 /// The instances in view whose model is not empty and that lie under a
@@ -454,7 +450,7 @@ fn touching_instances(view: &View, region: &Region) -> IdSet {
     let (lo, hi) = region.lo_hi();
     instances_where(view, region, |inst, model, holds_rect| {
         view.box_inside(inst, &model.aabb(), holds_rect)
-            || instance_touches(view, inst, region, lo, hi, |_| false).is_some()
+            || instance_touches(view, inst, region, lo, hi)
     })
 }
 
