@@ -416,6 +416,7 @@ fn instances_where(
 ) -> IdSet {
     let (lo, hi) = region.lo_hi();
     let mut found = IdSet::new(view.scene.instances.len());
+    let mut held = IdSet::new(view.scene.instances.len());
     let holds_rect = |a, b| region.holds_rect(a, b);
     let has_triangles = |inst: &Instance| {
         let model = &view.scene.models[inst.model.0 as usize];
@@ -428,11 +429,7 @@ fn instances_where(
         |_| false,
         |met| {
             match met {
-                Met::Held(index, inst) => {
-                    if has_triangles(inst) {
-                        found.insert(index);
-                    }
-                }
+                Met::Held(indices) => indices.iter().for_each(|&i| held.insert(i)),
                 Met::Seen(inst) => {
                     let model = &view.scene.models[inst.instance.model.0 as usize];
                     if has_triangles(inst.instance) && selects(&inst, model, &holds_rect) {
@@ -443,6 +440,12 @@ fn instances_where(
             ControlFlow::Continue(())
         },
     );
+    // The instances taken whole, read in index order.
+    for index in held.iter() {
+        if view.accepted(index).is_some_and(has_triangles) {
+            found.insert(index);
+        }
+    }
     found
 }
 

@@ -103,9 +103,11 @@ pub(crate) struct InstanceView<'a> {
 
 /// An instance as [`View::walk_instances`] meets it.
 pub(crate) enum Met<'a> {
-    /// Under a top-level box proven inside the region, so all of it is, in
-    /// front of the near plane: its index and instance.
-    Held(u32, &'a Instance),
+    /// Under a top-level box proven inside the region, so all of them
+    /// are, in front of the near plane: the indices of one leaf's
+    /// instances, before anything about them is read (not yet checked
+    /// live, accepted or not skipped: see [`View::accepted`]).
+    Held(&'a [u32]),
     /// Anywhere else: to be tested.
     Seen(InstanceView<'a>),
 }
@@ -150,15 +152,24 @@ impl<'a> View<'a> {
         skip: impl Fn(u32) -> bool,
         mut visit: impl FnMut(InstanceView<'_>) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
-        self.walk_instances(lo, hi, inside, skip, |met| match met {
-            Met::Held(index, instance) => visit(self.instance_view(index, instance)),
+        self.walk_instances(lo, hi, inside, &skip, |met| match met {
+            Met::Held(indices) => {
+                for &index in indices {
+                    if let Some(instance) = self.accepted(index).filter(|_| !skip(index)) {
+                        visit(self.instance_view(index, instance))?;
+                    }
+                }
+                ControlFlow::Continue(())
+            }
             Met::Seen(inst) => visit(inst),
         })
     }
 
     /// [`View::for_each_instance`], with the instances under a top-level
-    /// box proven inside the region as [`Met::Held`]: no view of them is
-    /// made, so a query that takes them whole pays a few loads each.
+    /// box proven inside the region as [`Met::Held`]: nothing of them is
+    /// read, so that a query taking them whole can read their instances in
+    /// index order (one pass through memory, not one cache miss each in
+    /// the tree's order).
     pub fn walk_instances(
         &self,
         lo: DVec2,
@@ -182,24 +193,31 @@ impl<'a> View<'a> {
                 }
             },
             |first, count, held| {
+                if held {
+                    return visit(Met::Held(top.members(first, count)));
+                }
                 for &index in top.members(first, count) {
-                    let Some(inst) = &scene.instances[index as usize] else {
+                    let Some(inst) = self.accepted(index) else {
                         continue;
                     };
-                    if skip(index) || !self.accept.accepts(InstanceId(index), inst.mask) {
+                    if skip(index) {
                         continue;
                     }
-                    if held {
-                        visit(Met::Held(index, inst))?;
-                    } else if planes
-                        .may_meet_sphere(inst.world_sphere.center, inst.world_sphere.radius)
-                    {
+                    if planes.may_meet_sphere(inst.world_sphere.center, inst.world_sphere.radius) {
                         visit(Met::Seen(self.instance_view(index, inst)))?;
                     }
                 }
                 ControlFlow::Continue(())
             },
         )
+    }
+
+    /// Instance `index` if it is live and the query accepts it.
+    pub fn accepted(&self, index: u32) -> Option<&'a Instance> {
+        let inst = self.scene.instances.get(index as usize)?.as_ref()?;
+        self.accept
+            .accepts(InstanceId(index), inst.mask)
+            .then_some(inst)
     }
 
     fn instance_view<'s>(&'s self, index: u32, instance: &'s Instance) -> InstanceView<'s> {
