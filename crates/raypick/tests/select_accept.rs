@@ -54,10 +54,7 @@ fn masks_filters_and_removals_hold_for_instances_taken_whole() {
         *m = [0, 1, 2, 3][rng.below(4)];
         scene.set_mask(InstanceId(i as u32), *m).unwrap();
     }
-    let removed: Vec<u32> = (0..side * side as usize)
-        .step_by(7)
-        .map(|i| i as u32)
-        .collect();
+    let removed: Vec<u32> = (0..side * side).step_by(7).map(|i| i as u32).collect();
     for &i in &removed {
         scene.remove_instance(InstanceId(i)).unwrap();
     }

@@ -2,6 +2,8 @@
 //! thousands of instances is collected and listed in ascending order in
 //! time linear in the scene's size, with no sort.
 
+use crate::scene::InstanceId;
+
 /// Instance indices below a bound fixed at creation, one bit each.
 pub(crate) struct IdSet {
     words: Vec<u64>,
@@ -25,6 +27,18 @@ impl IdSet {
         self.words
             .get(index as usize / 64)
             .is_some_and(|w| w & (1 << (index % 64)) != 0)
+    }
+
+    /// How many indices it holds.
+    pub fn len(&self) -> usize {
+        self.words.iter().map(|w| w.count_ones() as usize).sum()
+    }
+
+    /// The indices, ascending, as instance ids (allocated once, at size).
+    pub fn ids(&self) -> Vec<InstanceId> {
+        let mut out = Vec::with_capacity(self.len());
+        out.extend(self.iter().map(InstanceId));
+        out
     }
 
     /// The indices, ascending.
@@ -68,6 +82,8 @@ mod tests {
             want.sort_unstable();
             want.dedup();
             assert_eq!(set.iter().collect::<Vec<_>>(), want, "len {len}");
+            assert_eq!(set.len(), want.len());
+            assert!(set.ids().iter().map(|i| i.0).eq(want.iter().copied()));
             for i in 0..len as u32 + 70 {
                 assert_eq!(
                     set.contains(i),

@@ -298,14 +298,8 @@ impl Scene {
             return Vec::new();
         };
         match settings.mode {
-            SelectMode::Touching => touching_instances(&view, region)
-                .iter()
-                .map(InstanceId)
-                .collect(),
-            SelectMode::Enclosed => enclosed_instances(&view, region)
-                .iter()
-                .map(InstanceId)
-                .collect(),
+            SelectMode::Touching => touching_instances(&view, region).ids(),
+            SelectMode::Enclosed => enclosed_instances(&view, region).ids(),
             SelectMode::Visible => {
                 super::visible::visible(&view, camera, width, height, region, settings, None)
                     .into_iter()
@@ -418,10 +412,13 @@ fn instances_where(
     let mut found = IdSet::new(view.scene.instances.len());
     let mut held = IdSet::new(view.scene.instances.len());
     let holds_rect = |a, b| region.holds_rect(a, b);
-    let has_triangles = |inst: &Instance| {
-        let model = &view.scene.models[inst.model.0 as usize];
-        !model.mesh().triangles().is_empty()
-    };
+    let nonempty: Vec<bool> = view
+        .scene
+        .models
+        .iter()
+        .map(|m| !m.mesh().triangles().is_empty())
+        .collect();
+    let has_triangles = |inst: &Instance| nonempty[inst.model.0 as usize];
     let _ = view.walk_instances(
         lo,
         hi,
