@@ -5,7 +5,7 @@ use std::io::Write;
 use clap::{Args, ValueEnum};
 use glam::Vec3;
 use raypick::idbuffer::IdBufferSettings;
-use raypick::select::{LinePickSettings, PrimitiveHit};
+use raypick::select::{PrimitiveHit, SnapSettings};
 use raypick::{Camera, CameraError, Projection, RayCastSettings, Scene};
 
 use crate::args::{
@@ -163,7 +163,7 @@ fn run_with_lines(args: &PickArgs, radius: f32, out: &mut impl Write) -> Result<
     let camera = args.camera.camera(&scene)?;
     let (w, h) = args.camera.size;
     let rays = RayCastSettings::default().with_kernel(args.kernel.into());
-    let lines = LinePickSettings::default().with_radius(radius);
+    let lines = SnapSettings::default().with_radius(radius);
     let hit = scene.pick_primitive(&camera, x, y, w, h, &lines, &rays);
     let io = super::io_error;
     if args.json {

@@ -13,7 +13,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use glam::{Affine3A, DVec2, Vec3};
-use raypick::select::LinePickSettings;
+use raypick::select::SnapSettings;
 use raypick::{Model, SelectSettings};
 use raypick_eval::line_oracle::{self, random_wires};
 use raypick_eval::rng::Rng;
@@ -45,7 +45,7 @@ fn pick_lines(c: &mut Criterion) {
         height: H,
         near: SelectSettings::default().near as f64,
     };
-    let settings = LinePickSettings::default().with_radius(8.0);
+    let settings = SnapSettings::default().with_radius(8.0);
     let (x, y) = (400.5, 300.5);
     let mesh = w.scene.models()[wires.0 as usize].mesh();
     let size = format!("100x{}", mesh.lines().len() + mesh.points().len());

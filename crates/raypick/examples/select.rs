@@ -6,7 +6,7 @@
 //! Run: `cargo run --example select`
 
 use glam::{Affine3A, Vec2, Vec3};
-use raypick::select::{Feature, LinePickSettings, Occlusion, PrimitiveHit, Snap, SnapSettings};
+use raypick::select::{Feature, Occlusion, PrimitiveHit, Snap, SnapSettings};
 use raypick::{
     default_scene, Camera, Mesh, Model, Projection, RayCastSettings, Region, SelectCycle,
     SelectMode, SelectSettings,
@@ -116,7 +116,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
     let gizmo = scene.add_model(Model::new(gizmo));
     scene.add_instance(gizmo, Affine3A::IDENTITY)?;
-    let lines = LinePickSettings::default().with_radius(8.0);
+    let lines = SnapSettings::default().with_radius(8.0);
     let middle = Vec3::new(0.0, 2.2, 0.0);
     if let Some(at) = camera.project(middle, width, height) {
         match scene.pick_primitive(

@@ -15,7 +15,7 @@ mod select_support;
 
 use glam::{Affine3A, DVec2, Vec3};
 use proptest::prelude::*;
-use raypick::select::{LinePick, LinePickSettings, Occlusion, PrimitiveHit};
+use raypick::select::{LinePick, Occlusion, PrimitiveHit, SnapSettings};
 use raypick::{Camera, Mesh, Model, Projection, RayCastSettings, Scene, SelectSettings};
 use raypick_eval::line_oracle::{self, LineWant};
 use raypick_eval::rng::Rng;
@@ -26,8 +26,8 @@ const W: u32 = 64;
 const H: u32 = 48;
 const NEAR: f64 = 0.05;
 
-fn settings(radius: f64, through: bool) -> LinePickSettings<'static> {
-    LinePickSettings::default()
+fn settings(radius: f64, through: bool) -> SnapSettings<'static> {
+    SnapSettings::default()
         .with_radius(radius as f32)
         .with_occlusion(if through {
             Occlusion::Through
@@ -185,7 +185,7 @@ fn a_segment_across_the_view_is_hit_at_its_point_nearest_the_cursor_ray() {
         Projection::Orthographic { height: 4.0 },
     ] {
         let camera = look(Vec3::new(0.0, 0.0, 5.0), projection);
-        let s = LinePickSettings::default();
+        let s = SnapSettings::default();
         let Some(LinePick::Line(h)) = scene.pick_lines(&camera, 320.0, 243.0, 640, 480, &s) else {
             panic!("{projection:?}: no line");
         };
@@ -222,7 +222,7 @@ fn a_segment_through_the_eye_is_picked_by_its_part_in_front() {
         height: 480,
         near: 0.1,
     };
-    let s = LinePickSettings::default()
+    let s = SnapSettings::default()
         .with_select(SelectSettings::default().with_near(0.1))
         .with_radius(4.0);
     for y in [250.0, 300.0, 470.0] {
@@ -261,7 +261,7 @@ fn zero_length_segments_and_points_are_picked_like_points() {
     );
     // Orthographic 4 units over 480 px: 120 px per unit; (0.5, 0.25) is at
     // pixel (380, 210).
-    let s = LinePickSettings::default();
+    let s = SnapSettings::default();
     let Some(LinePick::Line(h)) = scene.pick_lines(&camera, 383.0, 214.0, 640, 480, &s) else {
         panic!("no line");
     };
@@ -313,7 +313,7 @@ fn a_line_behind_a_wall_is_picked_only_through_and_the_triangle_wins_the_primiti
         Vec3::new(0.0, 0.0, 5.0),
         Projection::Perspective { fov_y: 0.8 },
     );
-    let s = LinePickSettings::default();
+    let s = SnapSettings::default();
     assert!(scene
         .pick_lines(&camera, 320.5, 242.0, 640, 480, &s)
         .is_none());
@@ -355,7 +355,7 @@ fn non_finite_input_and_scenes_without_lines_find_nothing() {
         Vec3::new(0.0, 0.0, 5.0),
         Projection::Perspective { fov_y: 0.8 },
     );
-    let s = LinePickSettings::default();
+    let s = SnapSettings::default();
     assert!(scene
         .pick_lines(&camera, f32::NAN, 0.0, 640, 480, &s)
         .is_none());

@@ -7,8 +7,7 @@ use std::ops::ControlFlow;
 use glam::{DVec2, DVec3, Vec3};
 
 use super::polygon;
-use super::region::SelectSettings;
-use super::snap::{segment_param_nearest_line, Occlusion};
+use super::snap::{segment_param_nearest_line, Occlusion, SnapSettings};
 use super::view::{clip_segment, View};
 use crate::camera::Camera;
 use crate::hit::Hit;
@@ -93,45 +92,6 @@ pub enum PrimitiveHit {
     Point(PointHit),
 }
 
-/// Settings of a line and point pick. `Default`: 8 pixels, visible only,
-/// and [`SelectSettings::default`]'s near plane, mask and filter.
-#[derive(Clone, Copy, Debug)]
-pub struct LinePickSettings<'a> {
-    /// Largest distance from the cursor, pixels (inclusive).
-    pub radius: f32,
-    /// Visible lines and points only (an occlusion ray from the camera to
-    /// the hit's world point meets no triangle before it), or through
-    /// everything. Lines and points never occlude.
-    pub occlusion: Occlusion,
-    /// Near plane, mask and filter (the mode is not used).
-    pub select: SelectSettings<'a>,
-}
-
-impl Default for LinePickSettings<'_> {
-    fn default() -> Self {
-        Self {
-            radius: 8.0,
-            occlusion: Occlusion::Visible,
-            select: SelectSettings::default(),
-        }
-    }
-}
-
-impl<'a> LinePickSettings<'a> {
-    /// With a radius in pixels.
-    pub fn with_radius(self, radius: f32) -> Self {
-        Self { radius, ..self }
-    }
-    /// With an occlusion policy.
-    pub fn with_occlusion(self, occlusion: Occlusion) -> Self {
-        Self { occlusion, ..self }
-    }
-    /// With the near plane, mask and filter of `select`.
-    pub fn with_select(self, select: SelectSettings<'a>) -> Self {
-        Self { select, ..self }
-    }
-}
-
 /// A segment or point within the radius, before the occlusion test.
 #[derive(Clone, Copy, Debug)]
 struct Candidate {
@@ -170,7 +130,7 @@ impl Scene {
         y: f32,
         width: u32,
         height: u32,
-        settings: &LinePickSettings,
+        settings: &SnapSettings,
     ) -> Option<LinePick> {
         let radius = settings.radius as f64;
         let cursor = DVec2::new(x as f64, y as f64);
@@ -218,7 +178,7 @@ impl Scene {
         y: f32,
         width: u32,
         height: u32,
-        lines: &LinePickSettings,
+        lines: &SnapSettings,
         rays: &RayCastSettings,
     ) -> Option<PrimitiveHit> {
         match self.pick_lines(camera, x, y, width, height, lines) {

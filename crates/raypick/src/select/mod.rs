@@ -65,6 +65,6 @@ mod visible;
 use crate::Camera;
 
 pub use cycle::{distinct_hits, SelectCycle};
-pub use lines::{LineHit, LinePick, LinePickSettings, PointHit, PrimitiveHit};
+pub use lines::{LineHit, LinePick, PointHit, PrimitiveHit};
 pub use region::{Region, RegionError, SelectMode, SelectSettings, DEFAULT_NEAR};
 pub use snap::{Feature, Occlusion, Snap, SnapHit, SnapSettings};
