@@ -17,7 +17,7 @@ use crate::mesh::Mesh;
 use crate::tangent::TangentMethod;
 
 /// A mesh ready for queries: the mesh behind an `Arc` (never copied per
-/// instance), its box and padded bounding sphere, and its [`Accel`], built
+/// instance), its box and padded bounding sphere, and its BVHs, built
 /// on first need: by the first ray that reaches the model, by
 /// [`Model::build`], or by [`Scene::commit`](crate::Scene::commit). A scene
 /// of many models loads without building any BVH, and its first pick pays

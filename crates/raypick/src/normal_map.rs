@@ -11,7 +11,7 @@
 //!
 //! # Frames
 //!
-//! A frame is `(n, t, b)` as from [`crate::orthonormal_frame`]: `t = p_s` along
+//! A frame is `(n, t, b)` as from [`crate::tangent::orthonormal_frame`]: `t = p_s` along
 //! `+u`, `b = p_t` along `+v`, `n` the normal. Tangent-space vectors are
 //! `(x, y, z)` in that basis.
 //!
@@ -434,7 +434,7 @@ pub fn perturb_non_orthogonal(
 /// The shading normal at a hit: sample `map` at `uv` (bilinear, wrapping),
 /// convert it to this crate's tangent space and apply
 /// [`perturb_tangent_space`] with `frame = (n, t, b)` (as from
-/// [`crate::orthonormal_frame`]). Unit, never NaN.
+/// [`crate::tangent::orthonormal_frame`]). Unit, never NaN.
 pub fn perturb_normal_at(frame: (Vec3, Vec3, Vec3), map: &NormalMap, uv: Vec2) -> Vec3 {
     perturb_tangent_space(frame, map.sample_tangent_space(uv))
 }

@@ -1,6 +1,8 @@
 //! Rays, query settings, and the queries of a [`Scene`](crate::Scene): the
-//! closest hit ([`closest`]), any hit ([`any`]) and all hits ([`all`]), all
-//! three on one traversal core ([`traverse`]).
+//! closest hit ([`Scene::cast_ray`](crate::Scene::cast_ray)), any hit
+//! ([`Scene::intersects`](crate::Scene::intersects)) and all hits
+//! ([`Scene::cast_ray_all`](crate::Scene::cast_ray_all)), all three on one
+//! traversal core.
 
 mod all;
 mod any;

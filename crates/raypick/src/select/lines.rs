@@ -7,7 +7,7 @@ use std::ops::ControlFlow;
 use glam::{DVec2, DVec3, Vec3};
 
 use super::polygon;
-use super::snap::{segment_param_nearest_line, Occlusion, SnapSettings};
+use super::snap::{segment_param_nearest_line, SnapSettings};
 use super::view::{clip_segment, View};
 use crate::camera::Camera;
 use crate::hit::Hit;
@@ -116,7 +116,7 @@ impl Scene {
     /// The top level, instance spheres and each model's BVH over its
     /// segments and points are culled by the frustum of the square of that
     /// radius around the cursor; what is left is projected exactly (f64).
-    /// With [`Occlusion::Visible`] (the default) the candidates are tried
+    /// With [`Occlusion::Visible`](super::Occlusion::Visible) (the default) the candidates are tried
     /// nearest first until one is seen: the ray from the camera through the
     /// candidate's world point meets no triangle before it (as
     /// [`Scene::snap`] decides). Triangles are not picked here (see
@@ -132,17 +132,10 @@ impl Scene {
         height: u32,
         settings: &SnapSettings,
     ) -> Option<LinePick> {
-        let radius = settings.radius as f64;
-        let cursor = DVec2::new(x as f64, y as f64);
-        if !(radius >= 0.0 && radius.is_finite() && cursor.is_finite()) {
-            return None;
-        }
-        let view = settings.select.view(self, camera, width, height)?;
+        let (view, cursor, radius) = settings.search(self, camera, x, y, width, height)?;
         let found = self.line_candidates(&view, cursor, radius)?;
         found.into_iter().find_map(|c| {
-            let seen = settings.occlusion == Occlusion::Through
-                || self.sees(&view, c.point, &settings.select);
-            seen.then(|| {
+            settings.admits(self, &view, c.point).then(|| {
                 let (instance, point) = (InstanceId(c.instance), c.point.as_vec3());
                 let pixel_distance = c.distance as f32;
                 match c.wire {

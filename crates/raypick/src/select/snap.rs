@@ -109,6 +109,37 @@ impl<'a> SnapSettings<'a> {
     pub fn with_select(self, select: SelectSettings<'a>) -> Self {
         Self { select, ..self }
     }
+
+    /// What a search around pixel `(x, y)` starts from: the view, the
+    /// cursor and the radius in f64; `None` when the radius or the cursor
+    /// is not finite (or the radius negative), or the camera gives no view.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn search<'s>(
+        &self,
+        scene: &'s Scene,
+        camera: &Camera,
+        x: f32,
+        y: f32,
+        width: u32,
+        height: u32,
+    ) -> Option<(View<'s>, DVec2, f64)>
+    where
+        'a: 's,
+    {
+        let radius = self.radius as f64;
+        let cursor = DVec2::new(x as f64, y as f64);
+        if !(radius >= 0.0 && radius.is_finite() && cursor.is_finite()) {
+            return None;
+        }
+        let view = self.select.view(scene, camera, width, height)?;
+        Some((view, cursor, radius))
+    }
+
+    /// Whether a candidate at world point `p` may be returned: through
+    /// everything, or seen by the camera ([`Scene::sees`]).
+    pub(crate) fn admits(&self, scene: &Scene, view: &View, p: DVec3) -> bool {
+        self.occlusion == Occlusion::Through || scene.sees(view, p, &self.select)
+    }
 }
 
 /// A feature within the radius, before the occlusion test.
@@ -145,12 +176,7 @@ impl Scene {
         height: u32,
         settings: &SnapSettings,
     ) -> Option<SnapHit> {
-        let radius = settings.radius as f64;
-        let cursor = DVec2::new(x as f64, y as f64);
-        if !(radius >= 0.0 && radius.is_finite() && cursor.is_finite()) {
-            return None;
-        }
-        let view = settings.select.view(self, camera, width, height)?;
+        let (view, cursor, radius) = settings.search(self, camera, x, y, width, height)?;
         let cursor_ray = view.screen.world_ray(cursor.x, cursor.y)?;
         // Nearest first by rings: every feature within `r` is gathered, so
         // the nearest seen one among them is the nearest seen one overall if
@@ -161,9 +187,7 @@ impl Scene {
             let found = self.snap_candidates(&view, cursor, r, settings.to);
             let best = found.into_iter().find_map(|c| {
                 let point = self.feature_point(&view, &c, &cursor_ray)?;
-                let seen = settings.occlusion == Occlusion::Through
-                    || self.sees(&view, point, &settings.select);
-                seen.then(|| SnapHit {
+                settings.admits(self, &view, point).then(|| SnapHit {
                     instance: InstanceId(c.instance),
                     feature: c.feature,
                     point: point.as_vec3(),

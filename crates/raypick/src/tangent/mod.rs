@@ -1,7 +1,7 @@
 //! Per-vertex tangent generation (the methods of normal and bump mapping's
 //! tangent space: a cross product with a fixed axis, Lengyel's per-triangle
 //! matrix inverse, the edge-sum approximation and its least-squares repair,
-//! MikkTSpace) and the shading frame at a point ([`frame`]).
+//! MikkTSpace) and the shading frame at a point ([`orthonormal_frame`]).
 //!
 //! # Convention
 //!
