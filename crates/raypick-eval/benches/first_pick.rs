@@ -10,8 +10,10 @@
 //! Scenes: the Stanford bunny and the 202k-triangle dragon (OBJ, from
 //! `../shared/models`; skipped with a notice where absent), and a glTF file
 //! written by this bench of 1,000 distinct meshes of 1,280 triangles each on
-//! a 10×10×10 grid, one node per mesh, so that the first ray reaches about a
-//! dozen of the thousand models.
+//! a 10×10×10 grid, one node per mesh: the first ray, from outside towards
+//! the centre, stops at the first sphere it meets, so of the thousand models
+//! it builds the BVHs of those whose spheres it reaches before that hit (the
+//! bench prints how many).
 //!
 //! `cargo bench -p raypick-eval --features embree --bench first_pick`
 
