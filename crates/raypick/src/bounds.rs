@@ -162,8 +162,11 @@ impl BoundingSphere {
     }
 
     /// The verdict that may reject, in f64, exact enough far from the
-    /// origin.
-    #[inline(always)]
+    /// origin. Out of line: the f32 verdict decides most candidates, and
+    /// inlined, this one's set-up would be hoisted ahead of it onto every
+    /// ray.
+    #[cold]
+    #[inline(never)]
     fn intersects_ray_f64(&self, origin: Vec3A, direction: Vec3A, t_min: f32, t_max: f32) -> bool {
         let o = DVec3::from(Vec3::from(origin));
         let d = DVec3::from(Vec3::from(direction));
@@ -218,15 +221,17 @@ impl BoundingSphere {
         let tc = -f.dot(d) / a;
         let r2 = self.radius * self.radius;
         let closest2 = (f + tc * d).length_squared();
-        let disc = r2 - closest2;
-        let h = (disc / a).sqrt();
-        if disc > 0.25 * r2 && tc + h >= t_min && tc - h <= t_max {
-            return Some(true);
-        }
+        // The reject first: most candidates a ray meets are clear misses,
+        // and it needs neither the chord's division nor its square root.
         let far = r2 * (1.0 + 4.0 * K) + 4.0 * K * f.length_squared();
         // `far` is finite for every finite input the scene accepts; an
         // infinite or NaN one fails the comparison and defers to f64.
-        (closest2 > far && far.is_finite()).then_some(false)
+        if closest2 > far && far.is_finite() {
+            return Some(false);
+        }
+        let disc = r2 - closest2;
+        let h = (disc / a).sqrt();
+        (disc > 0.25 * r2 && tc + h >= t_min && tc - h <= t_max).then_some(true)
     }
 }
 

@@ -27,8 +27,9 @@ impl Scene {
     /// space, the model BVH and the kernel. `visit` sees each accepted hit
     /// (instance index, model hit) and may shrink `t_max` or break. In
     /// instruction set `I`: inlined into the query's own instance, as is
-    /// everything it calls on the way (closures included), except each top
-    /// leaf and each model leaf, calls of their own ([`Isa::call`]).
+    /// everything it calls on the way (closures included), except each
+    /// instance the cull keeps and each model leaf, calls of their own
+    /// ([`Isa::call`]).
     #[inline(always)]
     pub(super) fn for_each_hit<I: Isa>(
         &self,
@@ -52,59 +53,47 @@ impl Scene {
             |_| {},
             #[inline(always)]
             |first, count, t_max| {
-                I::call(TopLeaf {
-                    scene: self,
-                    members: top.members(first, count),
-                    origin,
-                    direction,
-                    settings,
-                    t_min,
-                    t_max,
-                    visit: &mut visit,
-                })
+                for &index in top.members(first, count) {
+                    let Some(inst) = self.culled(index, origin, direction, settings, t_min, *t_max)
+                    else {
+                        continue;
+                    };
+                    I::call(InstanceWalk {
+                        scene: self,
+                        index,
+                        inst,
+                        origin,
+                        direction,
+                        settings,
+                        t_min,
+                        t_max,
+                        visit: &mut visit,
+                    })?;
+                }
+                ControlFlow::Continue(())
             },
         )
     }
 
-    /// A leaf of the top level: per instance the filter, the world sphere
-    /// reject and [`Scene::instance_hits`].
-    #[allow(clippy::too_many_arguments)]
+    /// The instance at `index` if a query visits it and the ray can meet its
+    /// world sphere within `[t_min, t_max]`: the per-instance cull, inlined
+    /// into the top-level walk so that a rejected instance costs no call.
     #[inline(always)]
-    fn top_leaf<I: Isa>(
+    fn culled(
         &self,
-        members: &[u32],
+        index: u32,
         origin: Vec3A,
         direction: Vec3A,
         settings: &RayCastSettings,
         t_min: f32,
-        t_max: &mut f32,
-        visit: &mut impl FnMut(u32, ModelHit, &mut f32) -> ControlFlow<()>,
-    ) -> ControlFlow<()> {
-        for &index in members {
-            let Some(inst) = &self.instances[index as usize] else {
-                continue;
-            };
-            if !settings.accepts(InstanceId(index), inst.mask) {
-                continue;
-            }
-            if !inst
+        t_max: f32,
+    ) -> Option<&Instance> {
+        let inst = self.instances[index as usize].as_ref()?;
+        (settings.accepts(InstanceId(index), inst.mask)
+            && inst
                 .world_sphere
-                .intersects_ray(origin, direction, t_min, *t_max)
-            {
-                continue;
-            }
-            self.instance_hits::<I>(
-                inst,
-                origin,
-                direction,
-                settings,
-                t_min,
-                t_max,
-                #[inline(always)]
-                |mh, t_max| visit(index, mh, t_max),
-            )?;
-        }
-        ControlFlow::Continue(())
+                .intersects_ray(origin, direction, t_min, t_max))
+        .then_some(inst)
     }
 
     /// One instance: the ray into model space as `L⁻¹·(o − T)` (subtract
@@ -153,12 +142,13 @@ impl Scene {
     }
 }
 
-/// [`Scene::top_leaf`]'s arguments: a call of its own ([`Isa::call`]), so
-/// that the instance's model walk does not share its registers with the
-/// top level's walk.
-struct TopLeaf<'a, V> {
+/// [`Scene::instance_hits`]'s arguments for one instance the cull kept: a
+/// call of its own ([`Isa::call`]), so that the instance's model walk does
+/// not share its registers with the top level's walk.
+struct InstanceWalk<'a, V> {
     scene: &'a Scene,
-    members: &'a [u32],
+    index: u32,
+    inst: &'a Instance,
     origin: Vec3A,
     direction: Vec3A,
     settings: &'a RayCastSettings<'a>,
@@ -167,19 +157,22 @@ struct TopLeaf<'a, V> {
     visit: &'a mut V,
 }
 
-impl<V: FnMut(u32, ModelHit, &mut f32) -> ControlFlow<()>> PerIsa for TopLeaf<'_, V> {
+impl<V: FnMut(u32, ModelHit, &mut f32) -> ControlFlow<()>> PerIsa for InstanceWalk<'_, V> {
     type Output = ControlFlow<()>;
     #[inline(always)]
     fn run<I: Isa>(self) -> ControlFlow<()> {
-        let l = self;
-        l.scene.top_leaf::<I>(
-            l.members,
-            l.origin,
-            l.direction,
-            l.settings,
-            l.t_min,
-            l.t_max,
-            l.visit,
+        let w = self;
+        let index = w.index;
+        let visit = w.visit;
+        w.scene.instance_hits::<I>(
+            w.inst,
+            w.origin,
+            w.direction,
+            w.settings,
+            w.t_min,
+            w.t_max,
+            #[inline(always)]
+            |mh, t_max| visit(index, mh, t_max),
         )
     }
 }
