@@ -28,10 +28,10 @@ impl Ray {
     /// return no hit for any other ray.
     #[inline(always)]
     pub fn is_valid(&self) -> bool {
-        // `x − x` is +0 for every finite `x` and NaN for ±∞ and NaN, so one
+        // `0·x` is ±0 for every finite `x` and NaN for ±∞ and NaN, so one
         // comparison of the sum with zero tests all six components.
         let (o, d) = (Vec3A::from(self.origin), Vec3A::from(self.direction));
-        ((o - o) + (d - d)).cmpeq(Vec3A::ZERO).all() && d.cmpne(Vec3A::ZERO).any()
+        (o * 0.0 + d * 0.0).cmpeq(Vec3A::ZERO).all() && d.cmpne(Vec3A::ZERO).any()
     }
 }
 
