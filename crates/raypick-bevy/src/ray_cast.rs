@@ -9,7 +9,7 @@ use bevy_ecs::prelude::*;
 use bevy_ecs::system::SystemParam;
 use bevy_picking::mesh_picking::ray_cast::RayCastVisibility;
 use bevy_shape::Ray3d;
-use raypick::{Backfaces, Hit, InstanceId, Ray, RayCastSettings, RayHit};
+use raypick::{Backfaces, Hit, InstanceId, Ray, RayCastSettings, RayHit, Scoped};
 
 use crate::sync::{RaypickScene, MASK_BOTH_FACES, MASK_DEFAULT_FACES};
 use crate::RaypickSettings;

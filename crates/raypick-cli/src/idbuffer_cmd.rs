@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use clap::{Args, ValueEnum};
 use raypick::idbuffer::{IdBuffer, IdBufferSettings};
-use raypick::Backfaces;
+use raypick::{Backfaces, Scoped};
 use raypick_eval::idbuffer_bench::{run as measure, IdBenchConfig};
 use serde::Serialize;
 

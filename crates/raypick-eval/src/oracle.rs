@@ -277,7 +277,7 @@ impl WorldTriangles {
         let d = ray.direction.as_dvec3();
         let mut hits = Vec::new();
         for w in &self.tris {
-            if w.mask & settings.mask == 0
+            if w.mask & settings.scope.mask == 0
                 || !line_meets_box(o, d, w.min, w.max)
                 || !filter(w.instance)
             {
@@ -289,7 +289,7 @@ impl WorldTriangles {
                 if !(t >= settings.t_min as f64 && t <= settings.t_max as f64) {
                     continue;
                 }
-                if settings.backfaces == Backfaces::Cull && !front_face {
+                if settings.scope.backfaces == Backfaces::Cull && !front_face {
                     continue;
                 }
                 let (edge_gap, cos) = edge_gap_and_cos(w.corners, u, v, d);

@@ -72,7 +72,7 @@ pub use hit::{Hit, RayHit, TangentFrame};
 pub use load::{load_scene, load_scene_from_bytes, Format, LoadError, LoadOptions, LoadedScene};
 pub use mesh::{Mesh, MeshError};
 pub use model::Model;
-pub use query::{Backfaces, Kernel, Ray, RayCastSettings};
+pub use query::{Backfaces, InstanceScope, Kernel, Ray, RayCastSettings, Scoped};
 pub use scene::{Instance, InstanceId, ModelId, Scene, SceneError, Source};
 pub use select::{Region, SelectCycle, SelectMode, SelectSettings};
 pub use tangent::TangentMethod;

@@ -14,7 +14,7 @@
 use std::time::Instant;
 
 use glam::{Affine3A, Quat, Vec3};
-use raypick::{InstanceId, Model, Ray, RayCastSettings, Scene};
+use raypick::{InstanceId, Model, Ray, RayCastSettings, Scene, Scoped};
 use raypick_eval::meshes::icosphere;
 use raypick_eval::oracle::WorldTriangles;
 use raypick_eval::rng::Rng;

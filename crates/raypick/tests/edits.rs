@@ -13,7 +13,7 @@
 
 use glam::{Affine3A, Vec3};
 use raypick::{
-    InstanceId, Kernel, Model, ModelId, Ray, RayCastSettings, Scene, SceneError, Source,
+    InstanceId, Kernel, Model, ModelId, Ray, RayCastSettings, Scene, SceneError, Scoped, Source,
 };
 use raypick_eval::meshes::{icosphere, soup};
 use raypick_eval::oracle::WorldTriangles;

@@ -14,7 +14,7 @@
 //! kernels, and the batch must equal the pairs one by one.
 
 use glam::{Affine3A, Vec3};
-use raypick::{Kernel, Model, Ray, RayCastSettings, Scene};
+use raypick::{Kernel, Model, Ray, RayCastSettings, Scene, Scoped};
 use raypick_eval::meshes::{icosphere, soup};
 use raypick_eval::oracle::WorldTriangles;
 use raypick_eval::rng::Rng;

@@ -11,7 +11,7 @@ use projections::{dx, gl, look_at, vulkan};
 use raypick::idbuffer::{IdBuffer, IdBufferSettings, PixelHit, Rect};
 use raypick::{
     default_scene, Backfaces, BvhPreset, Camera, InstanceId, Mesh, Model, Projection,
-    RayCastSettings, Scene,
+    RayCastSettings, Scene, Scoped,
 };
 use raypick_eval::idbuffer::{compare, nearest_edge, Answer};
 use raypick_eval::meshes::icosphere;

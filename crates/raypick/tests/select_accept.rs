@@ -6,7 +6,7 @@
 
 use glam::{Affine3A, Vec2, Vec3};
 use raypick::select::{Region, SelectMode, SelectSettings};
-use raypick::{Camera, InstanceId, Model, Projection, Scene};
+use raypick::{Camera, InstanceId, Model, Projection, Scene, Scoped};
 use raypick_eval::meshes::icosphere;
 use raypick_eval::rng::Rng;
 

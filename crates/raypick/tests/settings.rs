@@ -6,7 +6,7 @@
 //! no hit and no panic.
 
 use glam::{Affine3A, Vec3};
-use raypick::{BvhPreset, InstanceId, Kernel, Mesh, Model, Ray, RayCastSettings, Scene};
+use raypick::{BvhPreset, InstanceId, Kernel, Mesh, Model, Ray, RayCastSettings, Scene, Scoped};
 use raypick_eval::meshes::{icosphere, soup};
 use raypick_eval::oracle::WorldTriangles;
 use raypick_eval::rng::Rng;
@@ -146,7 +146,7 @@ fn random_ray(rng: &mut Rng) -> Ray {
     Ray::new(origin, (target - origin) * rng.range(0.2, 3.0))
 }
 
-/// An instance filter, as `RayCastSettings::with_filter` takes.
+/// An instance filter, as `Scoped::with_filter` takes.
 type Filter = fn(InstanceId) -> bool;
 
 #[test]

@@ -17,7 +17,7 @@
 //!   keeps `handedness · cross(n, t)` pointing along `∂P/∂t`).
 
 use glam::{Affine3A, DMat3, DVec3, Mat3, Vec3};
-use raypick::{Backfaces, Hit, Mesh, Model, Ray, RayCastSettings, Scene};
+use raypick::{Backfaces, Hit, Mesh, Model, Ray, RayCastSettings, Scene, Scoped};
 use raypick_eval::meshes::{icosphere, uv_sphere};
 use raypick_eval::oracle::{world_corners, WorldTriangles};
 use raypick_eval::rng::Rng;

@@ -9,7 +9,7 @@ use bevy_picking::mesh_picking::ray_cast::RayCastVisibility;
 use bevy_picking::mesh_picking::MeshPickingSettings;
 use bevy_picking::Pickable;
 use raypick::select::{Region, SelectCycle, SelectSettings};
-use raypick::{Hit, InstanceId, RayCastSettings};
+use raypick::{Hit, InstanceId, RayCastSettings, Scoped};
 
 use super::ViewInfo;
 use crate::sync::RaypickScene;

@@ -3,7 +3,7 @@
 use bevy_math::{Quat, Vec2, Vec3};
 use bevy_picking::Pickable;
 use bevy_transform::components::Transform;
-use raypick::RayCastSettings;
+use raypick::{RayCastSettings, Scoped};
 use raypick_bevy::editor::{FrameSegments, Hovered, TangentFrameGizmo};
 use raypick_bevy::RaypickScene;
 

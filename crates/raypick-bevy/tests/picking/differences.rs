@@ -8,7 +8,7 @@ use bevy_mesh::{Indices, Mesh, PrimitiveTopology};
 use bevy_picking::mesh_picking::ray_cast::{RayCastBackfaces, RayCastVisibility};
 use bevy_shape::Ray3d;
 use bevy_transform::components::Transform;
-use raypick::{Backfaces, RayCastSettings};
+use raypick::{Backfaces, RayCastSettings, Scoped};
 use raypick_bevy::{to_raypick_mesh, ConvertError, RaypickScene};
 use raypick_eval::oracle::{oracle_all, world_corners, OracleHit};
 

@@ -62,7 +62,7 @@
 //! - the camera's projection is used through its `x`, `y` and `w` rows
 //!   only, never clip `z`, so every depth convention (OpenGL, DirectX,
 //!   reverse-Z, infinite far) draws the same image;
-//! - [`Backfaces::Cull`] drops triangles whose world winding faces away,
+//! - [`Backfaces::Cull`](crate::Backfaces::Cull) drops triangles whose world winding faces away,
 //!   as for rays.
 //!
 //! Where an ID buffer and a ray pick differ, the pixel's centre lies within
@@ -80,13 +80,10 @@ mod screen;
 #[cfg(test)]
 mod tests;
 
-use std::fmt;
-
 pub use buffer::{IdBuffer, PixelHit};
 pub(crate) use screen::{Corner, Rows, Screen};
 
-use crate::query::{Backfaces, InstanceFilter};
-use crate::scene::InstanceId;
+use crate::query::{InstanceScope, Scoped};
 
 /// A rectangle of pixels `x0..x1 × y0..y1` (half-open): pixel `(x, y)`
 /// with centre `(x + 0.5, y + 0.5)` is in it when `x0 ≤ x < x1` and
@@ -155,22 +152,20 @@ impl Rect {
     }
 }
 
-/// Settings of an ID-buffer pass. `Default`: near plane at the eye, both
-/// faces, every mask bit, no filter, barycentrics kept.
-#[derive(Clone, Copy)]
+/// Settings of an ID-buffer pass. `Default`: near plane at the eye,
+/// [`InstanceScope::default`] (both faces, every mask bit, no filter),
+/// barycentrics kept; faces, mask and filter are set with the builders of
+/// [`Scoped`].
+#[derive(Clone, Copy, Debug)]
 pub struct IdBufferSettings<'a> {
     /// View depth of the near plane, world units in front of the eye
     /// (perspective) or of the camera plane (orthographic, where rays
     /// start): nearer points are not drawn. 0 draws everything in front;
     /// negative or NaN counts as 0.
     pub near: f32,
-    /// Backface policy, as for rays: [`Backfaces::Cull`] draws only the
-    /// front of the world-space winding.
-    pub backfaces: Backfaces,
-    /// Instances whose mask shares no bit with this are not drawn.
-    pub mask: u32,
-    /// Instances for which this returns `false` are not drawn.
-    pub filter: Option<InstanceFilter<'a>>,
+    /// Faces, mask and instance filter, as for rays: the pass draws what a
+    /// ray cast of the same scope would hit.
+    pub scope: InstanceScope<'a>,
     /// Keep each pixel's barycentrics (8 bytes a pixel), so that a pixel
     /// can be completed to a [`Hit`](crate::Hit) with its exact point.
     pub barycentrics: bool,
@@ -180,23 +175,15 @@ impl Default for IdBufferSettings<'_> {
     fn default() -> Self {
         Self {
             near: 0.0,
-            backfaces: Backfaces::Include,
-            mask: u32::MAX,
-            filter: None,
+            scope: InstanceScope::default(),
             barycentrics: true,
         }
     }
 }
 
-impl fmt::Debug for IdBufferSettings<'_> {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("IdBufferSettings")
-            .field("near", &self.near)
-            .field("backfaces", &self.backfaces)
-            .field("mask", &format_args!("{:#x}", self.mask))
-            .field("filter", &self.filter.map(|_| "Fn(InstanceId) -> bool"))
-            .field("barycentrics", &self.barycentrics)
-            .finish()
+impl<'a> Scoped<'a> for IdBufferSettings<'a> {
+    fn scope_mut(&mut self) -> &mut InstanceScope<'a> {
+        &mut self.scope
     }
 }
 
@@ -205,32 +192,12 @@ impl<'a> IdBufferSettings<'a> {
     pub fn with_near(self, near: f32) -> Self {
         Self { near, ..self }
     }
-    /// With a backface policy.
-    pub fn with_backfaces(self, backfaces: Backfaces) -> Self {
-        Self { backfaces, ..self }
-    }
-    /// With a mask.
-    pub fn with_mask(self, mask: u32) -> Self {
-        Self { mask, ..self }
-    }
-    /// With an instance filter.
-    pub fn with_filter(self, filter: InstanceFilter<'a>) -> Self {
-        Self {
-            filter: Some(filter),
-            ..self
-        }
-    }
     /// With or without the barycentric buffer.
     pub fn with_barycentrics(self, barycentrics: bool) -> Self {
         Self {
             barycentrics,
             ..self
         }
-    }
-
-    /// Whether the pass draws `id`, whose mask is `mask`.
-    fn accepts(&self, id: InstanceId, mask: u32) -> bool {
-        mask & self.mask != 0 && self.filter.is_none_or(|f| f(id))
     }
 
     /// The near plane as the rasteriser tests it (never negative or NaN).

@@ -106,10 +106,10 @@ impl Scene {
             return buffer;
         }
         let near = settings.near_plane();
-        let cull = settings.backfaces == Backfaces::Cull;
+        let cull = settings.scope.backfaces == Backfaces::Cull;
         let mut corners: Vec<Corner> = Vec::new();
         for (id, inst) in self.instances() {
-            if !settings.accepts(id, inst.mask) {
+            if !settings.scope.accepts(id, inst.mask) {
                 continue;
             }
             let model = &self.models[inst.model.0 as usize];

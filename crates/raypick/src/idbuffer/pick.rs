@@ -51,7 +51,7 @@ impl Scene {
         let sample = DVec2::new(x as f64, y as f64);
         let ray = screen.world_ray(sample.x, sample.y)?;
         let near = settings.near_plane();
-        let cull = settings.backfaces == Backfaces::Cull;
+        let cull = settings.scope.backfaces == Backfaces::Cull;
         let (origin, direction) = (Vec3A::from(ray.origin), Vec3A::from(ray.direction));
         let top = self.top_level();
         let mut best: Option<(u64, Fragment)> = None;
@@ -66,7 +66,7 @@ impl Scene {
                     let Some(inst) = &self.instances[index as usize] else {
                         continue;
                     };
-                    if !settings.accepts(InstanceId(index), inst.mask)
+                    if !settings.scope.accepts(InstanceId(index), inst.mask)
                         || !inst
                             .world_sphere
                             .intersects_ray(origin, direction, 0.0, *t_max)

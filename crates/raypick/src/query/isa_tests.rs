@@ -10,7 +10,7 @@ use raypick_eval::rng::Rng;
 use super::all::CastRayAll;
 use super::any::Intersects;
 use super::closest::Closest;
-use super::{Backfaces, Kernel, Ray, RayCastSettings};
+use super::{Backfaces, Kernel, Ray, RayCastSettings, Scoped};
 use crate::isa::{cpu_has_avx2, run_avx2, Baseline, PerIsa};
 use crate::shapes::teapot_mesh;
 use crate::{Mesh, Model, Scene};

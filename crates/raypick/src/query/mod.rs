@@ -11,9 +11,11 @@ mod closest;
 mod isa_tests;
 mod line_of_sight;
 mod ray;
+mod scope;
 mod settings;
 mod traverse;
 
 pub use crate::isa::InstructionSet;
 pub use ray::Ray;
-pub use settings::{Backfaces, InstanceFilter, Kernel, RayCastSettings};
+pub use scope::{InstanceFilter, InstanceScope, Scoped};
+pub use settings::{Backfaces, Kernel, RayCastSettings};

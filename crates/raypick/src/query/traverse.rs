@@ -84,7 +84,7 @@ impl Scene {
             let Some(inst) = &self.instances[index as usize] else {
                 continue;
             };
-            if !settings.accepts(InstanceId(index), inst.mask) {
+            if !settings.scope.accepts(InstanceId(index), inst.mask) {
                 continue;
             }
             if !inst
@@ -134,7 +134,7 @@ impl Scene {
             }
         };
         let box_ray = BoxRay::new(local_origin, local_direction);
-        let cull = settings.backfaces == Backfaces::Cull;
+        let cull = settings.scope.backfaces == Backfaces::Cull;
         let mirrored = inst.is_mirrored();
         let model = &self.models[inst.model.0 as usize];
         model.for_each_hit::<I>(

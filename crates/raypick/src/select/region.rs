@@ -4,7 +4,6 @@
 
 use std::cell::Cell;
 use std::collections::BTreeSet;
-use std::fmt;
 use std::ops::ControlFlow;
 
 use glam::{DVec2, Vec2};
@@ -12,10 +11,10 @@ use thiserror::Error;
 
 use super::ids::IdSet;
 use super::polygon;
-use super::view::{clip_project, Accept, InstanceView, Met, View};
+use super::view::{clip_project, InstanceView, Met, View};
 use crate::camera::Camera;
 use crate::model::Model;
-use crate::query::{Backfaces, InstanceFilter};
+use crate::query::{InstanceScope, Scoped};
 use crate::scene::{Instance, InstanceId, Scene};
 
 /// A closed region of an image, in pixel coordinates as
@@ -181,8 +180,9 @@ pub const DEFAULT_NEAR: f32 = 1e-3;
 
 /// Settings of a region selection (and of snapping's occlusion rays).
 /// `Default`: [`SelectMode::Touching`], near plane at [`DEFAULT_NEAR`],
-/// both faces, every mask bit, no filter.
-#[derive(Clone, Copy)]
+/// and [`InstanceScope::default`] (both faces, every mask bit, no filter);
+/// faces, mask and filter are set with the builders of [`Scoped`].
+#[derive(Clone, Copy, Debug)]
 pub struct SelectSettings<'a> {
     /// How a region selects.
     pub mode: SelectMode,
@@ -192,13 +192,10 @@ pub struct SelectSettings<'a> {
     /// perspective image needs a near plane in front of the eye to be
     /// bounded).
     pub near: f32,
-    /// Backface policy of the rays of [`SelectMode::Visible`] (the other
-    /// modes are geometric and take both faces).
-    pub backfaces: Backfaces,
-    /// Instances whose mask shares no bit with this are skipped.
-    pub mask: u32,
-    /// Instances for which this returns `false` are skipped.
-    pub filter: Option<InstanceFilter<'a>>,
+    /// Faces, mask and instance filter. Its backface policy applies to the
+    /// rays of [`SelectMode::Visible`] only (the other modes are geometric
+    /// and take both faces).
+    pub scope: InstanceScope<'a>,
 }
 
 impl Default for SelectSettings<'_> {
@@ -206,22 +203,14 @@ impl Default for SelectSettings<'_> {
         Self {
             mode: SelectMode::default(),
             near: DEFAULT_NEAR,
-            backfaces: Backfaces::Include,
-            mask: u32::MAX,
-            filter: None,
+            scope: InstanceScope::default(),
         }
     }
 }
 
-impl fmt::Debug for SelectSettings<'_> {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("SelectSettings")
-            .field("mode", &self.mode)
-            .field("near", &self.near)
-            .field("backfaces", &self.backfaces)
-            .field("mask", &format_args!("{:#x}", self.mask))
-            .field("filter", &self.filter.map(|_| "Fn(InstanceId) -> bool"))
-            .finish()
+impl<'a> Scoped<'a> for SelectSettings<'a> {
+    fn scope_mut(&mut self) -> &mut InstanceScope<'a> {
+        &mut self.scope
     }
 }
 
@@ -233,21 +222,6 @@ impl<'a> SelectSettings<'a> {
     /// With a near plane.
     pub fn with_near(self, near: f32) -> Self {
         Self { near, ..self }
-    }
-    /// With a backface policy (for [`SelectMode::Visible`]).
-    pub fn with_backfaces(self, backfaces: Backfaces) -> Self {
-        Self { backfaces, ..self }
-    }
-    /// With a mask.
-    pub fn with_mask(self, mask: u32) -> Self {
-        Self { mask, ..self }
-    }
-    /// With an instance filter.
-    pub fn with_filter(self, filter: InstanceFilter<'a>) -> Self {
-        Self {
-            filter: Some(filter),
-            ..self
-        }
     }
 
     /// The near plane as the queries use it.
@@ -269,11 +243,7 @@ impl<'a> SelectSettings<'a> {
     where
         'a: 's,
     {
-        let accept = Accept {
-            mask: self.mask,
-            filter: self.filter,
-        };
-        View::new(scene, camera, width, height, self.near_plane(), accept)
+        View::new(scene, camera, width, height, self.near_plane(), self.scope)
     }
 }
 

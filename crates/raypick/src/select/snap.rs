@@ -9,7 +9,7 @@ use super::polygon;
 use super::region::SelectSettings;
 use super::view::{clip_project, clip_segment, View};
 use crate::camera::Camera;
-use crate::query::{Ray, RayCastSettings};
+use crate::query::{Backfaces, InstanceScope, Ray, RayCastSettings};
 use crate::scene::{InstanceId, Scene};
 
 /// What to snap to.
@@ -324,8 +324,10 @@ impl Scene {
         let rays = RayCastSettings {
             t_min,
             t_max: t_max as f32,
-            mask: settings.mask,
-            filter: settings.filter,
+            scope: InstanceScope {
+                backfaces: Backfaces::default(),
+                ..settings.scope
+            },
             ..RayCastSettings::default()
         };
         !self.intersects(&ray, &rays)

@@ -12,7 +12,7 @@ use crate::bounds::Aabb;
 use crate::bvh::Cull;
 use crate::camera::Camera;
 use crate::idbuffer::{Corner, Rows, Screen};
-use crate::query::InstanceFilter;
+use crate::query::InstanceScope;
 use crate::scene::{Instance, InstanceId, Scene};
 
 /// The bounding rectangle `lo..hi` (pixels, closed) of a region as five
@@ -69,26 +69,15 @@ impl Planes {
 /// [`Planes::may_meet_box`]).
 const MARGIN: f64 = 1.0 / (1u64 << 30) as f64;
 
-/// What a region query accepts, from its settings.
-#[derive(Clone, Copy)]
-pub(crate) struct Accept<'a> {
-    pub mask: u32,
-    pub filter: Option<InstanceFilter<'a>>,
-}
-
-impl Accept<'_> {
-    pub fn accepts(&self, id: InstanceId, mask: u32) -> bool {
-        mask & self.mask != 0 && self.filter.is_none_or(|f| f(id))
-    }
-}
-
 /// A camera's image of a scene, for region queries.
 pub(crate) struct View<'a> {
     pub scene: &'a Scene,
     pub screen: Screen,
     /// View depth of the near plane (> 0).
     pub near: f64,
-    pub accept: Accept<'a>,
+    /// Which instances it shows (the mask and filter; faces are the
+    /// query's own business).
+    pub accept: InstanceScope<'a>,
 }
 
 /// One instance as a region query walks it.
@@ -128,7 +117,7 @@ impl<'a> View<'a> {
         width: u32,
         height: u32,
         near: f64,
-        accept: Accept<'a>,
+        accept: InstanceScope<'a>,
     ) -> Option<Self> {
         Some(Self {
             scene,

@@ -179,9 +179,7 @@ pub(super) fn visible(
         return out;
     }
     let rays = RayCastSettings {
-        backfaces: settings.backfaces,
-        mask: settings.mask,
-        filter: settings.filter,
+        scope: settings.scope,
         ..RayCastSettings::default()
     };
     let n = ((x1 - x0) * (y1 - y0)) as usize;
