@@ -79,17 +79,17 @@ fn the_three_settings_take_the_same_instances_for_the_same_scope() {
     let not_three: fn(u32) -> bool = |i| i != 3;
     let even_filter = |id: InstanceId| even(id.0);
     let not_three_filter = |id: InstanceId| not_three(id.0);
-    let filters: [(Option<fn(u32) -> bool>, Option<InstanceFilter>); 3] = [
-        (None, None),
-        (Some(even), Some(&even_filter)),
-        (Some(not_three), Some(&not_three_filter)),
+    let filters: [(&str, Option<fn(u32) -> bool>, Option<InstanceFilter>); 3] = [
+        ("none", None, None),
+        ("even ids", Some(even), Some(&even_filter)),
+        ("ids but 3", Some(not_three), Some(&not_three_filter)),
     ];
     let mut sizes = BTreeSet::new();
     for mask in [u32::MAX, 0, 1, 2, 0b101, 1 << 31, 0b1110] {
-        for &(keep, filter) in &filters {
+        for &(name, keep, filter) in &filters {
             let want = taken(mask, keep);
             sizes.insert(want.len());
-            let what = format!("mask {mask:#x}, filter {keep:?}");
+            let what = format!("mask {mask:#x}, filter {name}");
 
             let rays: RayCastSettings = scoped(mask, filter);
             let mut hit = BTreeSet::new();
