@@ -39,8 +39,11 @@ fn row() -> Scene {
     scene
 }
 
+/// Which instance ids a filter keeps.
+type Keep = fn(u32) -> bool;
+
 /// The oracle: the ids the scope `(mask, keep)` takes.
-fn taken(mask: u32, keep: Option<fn(u32) -> bool>) -> BTreeSet<u32> {
+fn taken(mask: u32, keep: Option<Keep>) -> BTreeSet<u32> {
     (0..COUNT)
         .filter(|&i| MASKS[i as usize] & mask != 0)
         .filter(|&i| match keep {
@@ -75,20 +78,20 @@ fn the_three_settings_take_the_same_instances_for_the_same_scope() {
     )
     .unwrap();
     let image = Region::rect(Vec2::ZERO, Vec2::new(W as f32, H as f32)).unwrap();
-    let even: fn(u32) -> bool = |i| i % 2 == 0;
-    let not_three: fn(u32) -> bool = |i| i != 3;
-    let even_filter = |id: InstanceId| even(id.0);
-    let not_three_filter = |id: InstanceId| not_three(id.0);
-    let filters: [(&str, Option<fn(u32) -> bool>, Option<InstanceFilter>); 3] = [
-        ("none", None, None),
-        ("even ids", Some(even), Some(&even_filter)),
-        ("ids but 3", Some(not_three), Some(&not_three_filter)),
+    let even: Keep = |i| i % 2 == 0;
+    let not_three: Keep = |i| i != 3;
+    let cases: [(&str, Option<Keep>); 3] = [
+        ("none", None),
+        ("even ids", Some(even)),
+        ("ids but 3", Some(not_three)),
     ];
     let mut sizes = BTreeSet::new();
     for mask in [u32::MAX, 0, 1, 2, 0b101, 1 << 31, 0b1110] {
-        for &(name, keep, filter) in &filters {
+        for (name, keep) in cases {
             let want = taken(mask, keep);
             sizes.insert(want.len());
+            let closure = keep.map(|keep| move |id: InstanceId| keep(id.0));
+            let filter = closure.as_ref().map(|f| f as InstanceFilter);
             let what = format!("mask {mask:#x}, filter {name}");
 
             let rays: RayCastSettings = scoped(mask, filter);
