@@ -78,6 +78,17 @@ fn the_three_settings_take_the_same_instances_for_the_same_scope() {
     )
     .unwrap();
     let image = Region::rect(Vec2::ZERO, Vec2::new(W as f32, H as f32)).unwrap();
+    // A pixel of each instance the default scope takes (a nonzero mask),
+    // from the ID buffer that draws them all.
+    let everything = scene.render_ids(&camera, W, H, &IdBufferSettings::default());
+    let pixels: Vec<(u32, u32)> = (0..COUNT)
+        .filter_map(|i| {
+            (0..W * H)
+                .map(|p| (p % W, p / W))
+                .find(|&(x, y)| everything.get(x, y).is_some_and(|h| h.instance.0 == i))
+        })
+        .collect();
+    assert_eq!(pixels.len(), taken(u32::MAX, None).len());
     let even: Keep = |i| i % 2 == 0;
     let not_three: Keep = |i| i != 3;
     let cases: [(&str, Option<Keep>); 3] = [
@@ -121,6 +132,15 @@ fn the_three_settings_take_the_same_instances_for_the_same_scope() {
             let id_buffer: IdBufferSettings = scoped(mask, filter);
             let got = scene.render_ids(&camera, W, H, &id_buffer).instances();
             assert_eq!(ids(got), want, "ID buffer, {what}");
+            let picked: BTreeSet<u32> = pixels
+                .iter()
+                .filter_map(|&(x, y)| {
+                    let (x, y) = (x as f32 + 0.5, y as f32 + 0.5);
+                    scene.pick_id(&camera, x, y, W, H, &id_buffer)
+                })
+                .map(|h| h.instance.0)
+                .collect();
+            assert_eq!(picked, want, "ID-buffer picks, {what}");
         }
     }
     // The cases reach from nothing taken to everything with a nonzero mask.
