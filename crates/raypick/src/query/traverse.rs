@@ -89,7 +89,7 @@ impl Scene {
         t_max: f32,
     ) -> Option<&Instance> {
         let inst = self.instances[index as usize].as_ref()?;
-        (settings.accepts(InstanceId(index), inst.mask)
+        (settings.scope.accepts(InstanceId(index), inst.mask)
             && inst
                 .world_sphere
                 .intersects_ray(origin, direction, t_min, t_max))
@@ -123,7 +123,7 @@ impl Scene {
             }
         };
         let box_ray = BoxRay::new(local_origin, local_direction);
-        let cull = settings.backfaces == Backfaces::Cull;
+        let cull = settings.scope.backfaces == Backfaces::Cull;
         let mirrored = inst.is_mirrored();
         let model = &self.models[inst.model.0 as usize];
         model.for_each_hit::<I>(
