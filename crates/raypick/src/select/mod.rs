@@ -54,6 +54,7 @@
 
 mod cycle;
 mod ids;
+mod line_region;
 mod lines;
 mod polygon;
 mod region;

@@ -103,6 +103,46 @@ pub(crate) fn contains(region: &[DVec2], convex: &[DVec2]) -> bool {
         && !edges(convex).any(|(a, b)| edges(region).any(|(c, d)| segments_cross(a, b, c, d)))
 }
 
+/// Whether the closed segment `ab` lies inside the closed polygon
+/// `region` (even-odd rule): its ends are in it, and so is each piece of
+/// it between the points where the region's boundary meets it (the
+/// region's vertices on it and the proper crossings of its edges). A
+/// piece is either along a region edge (on the boundary, so inside) or
+/// meets the boundary at its ends only, so that its midpoint decides for
+/// all of it. Neither a crossing (two edges crossing at one point on the
+/// segment flip the inside twice) nor the absence of one (a segment
+/// passing through two vertices over a notch's opening) decides alone.
+pub(crate) fn segment_inside(region: &[DVec2], a: DVec2, b: DVec2) -> bool {
+    if !(in_polygon(a, region) && in_polygon(b, region)) {
+        return false;
+    }
+    let ab = b - a;
+    if ab == DVec2::ZERO {
+        return true;
+    }
+    let mut cuts = vec![(0.0, a), (1.0, b)];
+    cuts.extend(
+        region
+            .iter()
+            .filter(|&&v| on_segment(v, a, b))
+            .map(|&v| ((v - a).dot(ab) / ab.length_squared(), v)),
+    );
+    for (c, d) in edges(region) {
+        if segments_cross(a, b, c, d) {
+            let (oa, ob) = (orient(c, d, a), orient(c, d, b));
+            let s = oa / (oa - ob);
+            cuts.push((s, a + ab * s));
+        }
+    }
+    cuts.sort_by(|p, q| p.0.total_cmp(&q.0));
+    cuts.windows(2).all(|w| {
+        let (p, q) = (w[0].1, w[1].1);
+        p == q
+            || edges(region).any(|(c, d)| on_segment(p, c, d) && on_segment(q, c, d))
+            || in_polygon((p + q) * 0.5, region)
+    })
+}
+
 /// The closest point to `p` on the closed segment `ab`.
 pub(crate) fn closest_on_segment(p: DVec2, a: DVec2, b: DVec2) -> DVec2 {
     let ab = b - a;
@@ -162,6 +202,39 @@ mod tests {
         let around = [v(0.5, 0.5), v(2.5, 0.5), v(1.0, 2.9)];
         assert!(around.iter().all(|&p| in_polygon(p, &u)));
         assert!(!contains(&u, &around));
+    }
+
+    #[test]
+    fn a_segment_is_inside_by_its_pieces_not_by_crossings_alone() {
+        // A square with a notch open at the top, its tip at (2, 2).
+        let notch = [
+            v(0., 0.),
+            v(4., 0.),
+            v(4., 4.),
+            v(3., 4.),
+            v(2., 2.),
+            v(1., 4.),
+            v(0., 4.),
+        ];
+        // Along the top through both of the notch's top corners: no edge
+        // crosses it, both ends are on the boundary, but it spans the
+        // notch's opening.
+        assert!(!segment_inside(&notch, v(0.5, 4.0), v(3.5, 4.0)));
+        // Along a top edge only: on the boundary, inside.
+        assert!(segment_inside(&notch, v(0.5, 4.0), v(1.0, 4.0)));
+        // Through the tip only, touching the boundary there: inside.
+        assert!(segment_inside(&notch, v(1.0, 1.0), v(3.0, 3.0)));
+        // Across the notch: not inside.
+        assert!(!segment_inside(&notch, v(0.5, 3.0), v(3.5, 3.0)));
+        // A bow tie whose two lobes meet at (2, 2): the segment from one
+        // lobe to the other through the pinch crosses two edges there and
+        // stays inside; one ending outside the lobes is not inside.
+        let bow = [v(0., 0.), v(4., 4.), v(4., 0.), v(0., 4.)];
+        assert!(segment_inside(&bow, v(1.0, 2.0), v(3.0, 2.0)));
+        assert!(!segment_inside(&bow, v(1.0, 2.0), v(2.0, 3.0)));
+        // Zero length: the point test.
+        assert!(segment_inside(&notch, v(2.0, 1.0), v(2.0, 1.0)));
+        assert!(!segment_inside(&notch, v(2.0, 3.0), v(2.0, 3.0)));
     }
 
     #[test]

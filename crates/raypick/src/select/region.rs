@@ -11,8 +11,9 @@ use glam::{DVec2, Vec2};
 use thiserror::Error;
 
 use super::ids::IdSet;
+use super::line_region;
 use super::polygon;
-use super::view::{clip_project, Accept, InstanceView, Met, View};
+use super::view::{clip_project, Accept, InstanceView, Met, Planes, View};
 use crate::camera::Camera;
 use crate::model::Model;
 use crate::query::{Backfaces, InstanceFilter};
@@ -116,7 +117,8 @@ impl Region {
         polygon::contains(&self.points, &corners)
     }
 
-    /// Whether the clipped, projected triangle `poly` meets the region.
+    /// Whether the clipped, projected triangle `poly` (or segment `[a, b]`,
+    /// or point `[p]`) meets the region.
     pub(crate) fn meets(&self, poly: &[DVec2]) -> bool {
         if poly.is_empty() {
             return false;
@@ -135,14 +137,18 @@ impl Region {
         polygon::overlaps(poly, &self.points)
     }
 
-    /// Whether the clipped, projected triangle `poly` lies inside the region.
+    /// Whether the clipped, projected triangle `poly` (or segment `[a, b]`,
+    /// or point `[p]`) lies inside the region.
     pub(crate) fn holds(&self, poly: &[DVec2]) -> bool {
         if self.rect {
             return poly
                 .iter()
                 .all(|p| p.cmpge(self.lo).all() && p.cmple(self.hi).all());
         }
-        polygon::contains(&self.points, poly)
+        match *poly {
+            [a, b] => polygon::segment_inside(&self.points, a, b),
+            _ => polygon::contains(&self.points, poly),
+        }
     }
 }
 
@@ -372,16 +378,9 @@ impl Scene {
 }
 
 /// Whether some triangle of `inst` touches `region` (the first found
-/// ends the walk), with `lo..hi` the region's bounds, whose frustum culls
-/// the BVH.
-fn instance_touches(
-    view: &View,
-    inst: &InstanceView,
-    region: &Region,
-    lo: DVec2,
-    hi: DVec2,
-) -> bool {
-    let planes = view.planes(inst, lo, hi);
+/// ends the walk); `planes`, the frustum of the region's bounds in the
+/// instance's model space, culls the BVH.
+fn instance_touches(view: &View, inst: &InstanceView, region: &Region, planes: &Planes) -> bool {
     view.for_each_triangle(
         inst,
         |b| planes.may_meet_box(b),
@@ -398,7 +397,8 @@ fn instance_touches(
     .is_break()
 }
 
-/// The instances in view whose model is not empty and that lie under a
+/// The instances in view whose model is not empty (it has triangles,
+/// segments or points) and that lie under a
 /// top-level box proven inside the region (taken whole, with no test of
 /// their own) or that `selects` takes. The region's rectangle and the near
 /// plane cull the top-level boxes; `selects` gets the instance, its model
@@ -416,9 +416,12 @@ fn instances_where(
         .scene
         .models
         .iter()
-        .map(|m| !m.mesh().triangles().is_empty())
+        .map(|m| {
+            let mesh = m.mesh();
+            !(mesh.triangles().is_empty() && mesh.lines().is_empty() && mesh.points().is_empty())
+        })
         .collect();
-    let has_triangles = |inst: &Instance| nonempty[inst.model.0 as usize];
+    let has_content = |inst: &Instance| nonempty[inst.model.0 as usize];
     let _ = view.walk_instances(
         lo,
         hi,
@@ -429,7 +432,7 @@ fn instances_where(
                 Met::Held(indices) => indices.iter().for_each(|&i| held.insert(i)),
                 Met::Seen(inst) => {
                     let model = &view.scene.models[inst.instance.model.0 as usize];
-                    if has_triangles(inst.instance) && selects(&inst, model, &holds_rect) {
+                    if has_content(inst.instance) && selects(&inst, model, &holds_rect) {
                         found.insert(inst.index);
                     }
                 }
@@ -439,7 +442,7 @@ fn instances_where(
     );
     // The instances taken whole, read in index order.
     for index in held.iter() {
-        if view.accepted(index).is_some_and(has_triangles) {
+        if view.accepted(index).is_some_and(has_content) {
             found.insert(index);
         }
     }
@@ -449,8 +452,12 @@ fn instances_where(
 fn touching_instances(view: &View, region: &Region) -> IdSet {
     let (lo, hi) = region.lo_hi();
     instances_where(view, region, |inst, model, holds_rect| {
-        view.box_inside(inst, &model.aabb(), holds_rect)
-            || instance_touches(view, inst, region, lo, hi)
+        if view.box_inside(inst, &model.aabb(), holds_rect) {
+            return true;
+        }
+        let planes = view.planes(inst, lo, hi);
+        (!model.mesh().triangles().is_empty() && instance_touches(view, inst, region, &planes))
+            || line_region::wires_touch(view, inst, region, &planes)
     })
 }
 
@@ -459,34 +466,56 @@ fn enclosed_instances(view: &View, region: &Region) -> IdSet {
         if view.box_inside(inst, &model.aabb(), holds_rect) {
             return true;
         }
-        // Boxes wholly inside hold only triangles inside, all in front.
-        let seen = Cell::new(false);
-        let mut escaped = false;
-        let _ = view.for_each_triangle(
-            inst,
-            |b| {
-                if view.box_inside(inst, b, holds_rect) {
-                    seen.set(true);
-                    false
-                } else {
-                    true
-                }
-            },
-            |t| {
-                let corners = view.triangle(inst, t).map(|p| inst.rows().local_corner(p));
-                let (poly, n) = clip_project(corners, view.near);
-                if n == 0 {
-                    return ControlFlow::Continue(());
-                }
-                seen.set(true);
-                if region.holds(&poly[..n]) {
-                    ControlFlow::Continue(())
-                } else {
-                    escaped = true;
-                    ControlFlow::Break(())
-                }
-            },
-        );
-        seen.get() && !escaped
+        let (seen, escaped) = if model.mesh().triangles().is_empty() {
+            (false, false)
+        } else {
+            triangles_enclosed(view, inst, region, holds_rect)
+        };
+        if escaped {
+            return false;
+        }
+        let (wires_seen, wires_escaped) =
+            line_region::wires_enclosed(view, inst, region, holds_rect);
+        (seen || wires_seen) && !wires_escaped
     })
+}
+
+/// Of the triangles of `inst`: whether some part of one is in front of
+/// the near plane, and whether such a part leaves `region` (`(seen,
+/// escaped)`; the walk ends at the first that leaves).
+fn triangles_enclosed(
+    view: &View,
+    inst: &InstanceView,
+    region: &Region,
+    holds_rect: &dyn Fn(DVec2, DVec2) -> bool,
+) -> (bool, bool) {
+    // Boxes wholly inside hold only triangles inside, all in front.
+    let seen = Cell::new(false);
+    let mut escaped = false;
+    let _ = view.for_each_triangle(
+        inst,
+        |b| {
+            if view.box_inside(inst, b, holds_rect) {
+                seen.set(true);
+                false
+            } else {
+                true
+            }
+        },
+        |t| {
+            let corners = view.triangle(inst, t).map(|p| inst.rows().local_corner(p));
+            let (poly, n) = clip_project(corners, view.near);
+            if n == 0 {
+                return ControlFlow::Continue(());
+            }
+            seen.set(true);
+            if region.holds(&poly[..n]) {
+                ControlFlow::Continue(())
+            } else {
+                escaped = true;
+                ControlFlow::Break(())
+            }
+        },
+    );
+    (seen.get(), escaped)
 }
