@@ -4,13 +4,20 @@
 //! and projected by the camera's own formulas
 //! ([`Image::pixel`](crate::select_oracle::Image::pixel)); occlusion by an
 //! explicit f64 ray against every triangle of the scene (Möller–Trumbore
-//! without epsilon). Random scenes of triangles, segments and points.
+//! without epsilon). Region selection of segments and points by parametric
+//! cuts against the region's edges. Random scenes of triangles, segments
+//! and points.
 
 use glam::{DVec2, DVec3, Vec3};
 use raypick::{InstanceId, Mesh, Model, Projection, Scene};
 
 use crate::rng::Rng;
-use crate::select_oracle::{closest_on_segment, for_each_world_triangle, random_scene, Image};
+use std::collections::BTreeSet;
+
+use crate::select_oracle::{
+    self, closest_on_segment, for_each_world_triangle, in_poly, inside, overlap, random_scene,
+    Image,
+};
 
 /// What the oracle found: a segment (with its parameter) or a point.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -173,6 +180,116 @@ pub fn pick_lines(
         .find(|w| through || seen_f64(scene, image, w.point))
 }
 
+/// Calls `f` with every (instance, projected part) of the scene's
+/// segments and points: a segment's part with view depth `≥ near`
+/// projected (two ends), a point in front of it (one), in f64.
+pub fn for_each_projected_wire(
+    scene: &Scene,
+    image: &Image,
+    mut f: impl FnMut(InstanceId, &[DVec2]),
+) {
+    for (id, inst) in scene.instances() {
+        let mesh = scene.model(inst.model).unwrap().mesh();
+        let m = inst.world_from_local.matrix3.as_dmat3();
+        let tr = Vec3::from(inst.world_from_local.translation).as_dvec3();
+        let view = |v: u32| image.view(m * mesh.positions()[v as usize].as_dvec3() + tr);
+        for &[a, b] in mesh.lines() {
+            let (va, vb) = (view(a), view(b));
+            if let Some((s0, s1)) = clip_params(va, vb, image.near) {
+                let at = |s: f64| image.pixel(va + (vb - va) * s);
+                f(id, &[at(s0), at(s1)]);
+            }
+        }
+        for &v in mesh.points() {
+            let p = view(v);
+            if -p.z >= image.near {
+                f(id, &[image.pixel(p)]);
+            }
+        }
+    }
+}
+
+/// Whether the closed segment `ab` lies inside the closed polygon
+/// `region` (even-odd): every parameter where it meets an edge of the
+/// region (a proper or touching intersection, or the ends of a collinear
+/// overlap) cuts it, and both ends and the midpoint of every piece are in
+/// the region (cuts closer than 1e-9 merged, so that a vertex met through
+/// its two edges is one cut).
+pub fn segment_inside(region: &[DVec2], a: DVec2, b: DVec2) -> bool {
+    let u = b - a;
+    if u == DVec2::ZERO {
+        return in_poly(a, region);
+    }
+    let cross = |p: DVec2, q: DVec2| p.x * q.y - p.y * q.x;
+    let mut ts = vec![0.0, 1.0];
+    for k in 0..region.len() {
+        let (c, d) = (region[k], region[(k + 1) % region.len()]);
+        let q = d - c;
+        let den = cross(u, q);
+        if den != 0.0 {
+            let t = cross(c - a, q) / den;
+            let s = cross(c - a, u) / den;
+            if (0.0..=1.0).contains(&t) && (0.0..=1.0).contains(&s) {
+                ts.push(t);
+            }
+        } else if cross(u, c - a) == 0.0 {
+            for p in [c, d] {
+                let t = (p - a).dot(u) / u.dot(u);
+                if (0.0..=1.0).contains(&t) {
+                    ts.push(t);
+                }
+            }
+        }
+    }
+    ts.sort_by(f64::total_cmp);
+    ts.dedup_by(|x, y| (*x - *y).abs() < 1e-9);
+    in_poly(a, region)
+        && in_poly(b, region)
+        && ts
+            .windows(2)
+            .all(|w| in_poly(a + u * ((w[0] + w[1]) / 2.0), region))
+}
+
+/// `Touching` over triangles, segments and points: the instances with a
+/// triangle, segment or point whose clipped projection meets the region.
+pub fn touching(scene: &Scene, image: &Image, region: &[DVec2]) -> BTreeSet<u32> {
+    let mut out = select_oracle::touching(scene, image, region);
+    for_each_projected_wire(scene, image, |id, p| {
+        if overlap(p, region) {
+            out.insert(id.0);
+        }
+    });
+    out
+}
+
+/// `Enclosed` over triangles, segments and points: the instances with
+/// something in front of the near plane, all of whose triangles', segments'
+/// and points' parts in front project inside the region.
+pub fn enclosed(scene: &Scene, image: &Image, region: &[DVec2]) -> BTreeSet<u32> {
+    let mut seen = BTreeSet::new();
+    let mut escaped = BTreeSet::new();
+    for_each_world_triangle(scene, |id, _, tri| {
+        let p = image.projected(tri);
+        if !p.is_empty() {
+            seen.insert(id.0);
+            if !inside(region, &p) {
+                escaped.insert(id.0);
+            }
+        }
+    });
+    for_each_projected_wire(scene, image, |id, p| {
+        seen.insert(id.0);
+        let held = match *p {
+            [a, b] => segment_inside(region, a, b),
+            _ => in_poly(p[0], region),
+        };
+        if !held {
+            escaped.insert(id.0);
+        }
+    });
+    seen.difference(&escaped).copied().collect()
+}
+
 /// A mesh of `n` random segments within `[−1, 1]³` (about one in eight of
 /// zero length), a polyline through them, and `2n` points.
 pub fn random_wires(rng: &mut Rng, n: usize) -> Mesh {
@@ -202,10 +319,17 @@ pub fn random_wires(rng: &mut Rng, n: usize) -> Mesh {
 pub fn random_line_scene(rng: &mut Rng, n: usize, wires: usize, spread: f32) -> Scene {
     let mut scene = random_scene(rng, n, spread);
     let plain = scene.add_model(Model::new(random_wires(rng, 6)));
-    let cube = cube()
-        .with_lines(vec![[0, 6], [1, 7]])
-        .and_then(|m| m.with_points(vec![0, 3, 5]))
-        .unwrap();
+    // The cube with two face diagonals as segments (each also a triangle
+    // edge), one segment out to (1.5, 0, 0), and three corners as points.
+    let mut positions = cube().positions().to_vec();
+    positions.push(Vec3::new(1.5, 0.0, 0.0));
+    let cube = Mesh::from_primitives(
+        positions,
+        cube().triangles().to_vec(),
+        vec![[0, 6], [1, 7], [7, 8]],
+        vec![0, 3, 5],
+    )
+    .unwrap();
     let mixed = scene.add_model(Model::new(cube));
     for k in 0..wires {
         let t = glam::Affine3A::from_scale(Vec3::splat(0.8)) * rng.transform(spread);

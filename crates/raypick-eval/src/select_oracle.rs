@@ -10,7 +10,7 @@
 use std::collections::BTreeSet;
 
 use glam::{DVec2, DVec3, DVec4, Vec2, Vec3};
-use raypick::select::{Feature, Snap};
+use raypick::select::{Feature, Snap, SnapPrimitive};
 use raypick::{Camera, InstanceId, Projection, Ray, RayCastSettings, Scene};
 use raypick::{Mesh, Model};
 
@@ -332,6 +332,8 @@ pub struct SnapWant {
     pub instance: InstanceId,
     /// The feature.
     pub feature: Feature,
+    /// What it belongs to: the triangles, a segment or a point.
+    pub primitive: SnapPrimitive,
     /// Its world point, f64.
     pub point: DVec3,
     /// Its distance from the cursor, pixels.
@@ -369,7 +371,10 @@ pub fn closest_on_segment(p: DVec2, a: DVec2, b: DVec2) -> DVec2 {
 }
 
 /// The nearest vertex or edge (`to`) within `radius` pixels of `cursor`,
-/// ties by (instance, feature), the first one seen unless `through`.
+/// ties by (instance, feature, primitive), the first one seen unless
+/// `through`. Vertices are the triangles' corners, the segments' ends and
+/// the points; edges the triangles' edges and the segments, each clipped
+/// from its smaller vertex index to its larger.
 pub fn snap(
     scene: &Scene,
     image: &Image,
@@ -389,52 +394,65 @@ pub fn snap(
         let m = inst.world_from_local.matrix3.as_dmat3();
         let tr = Vec3::from(inst.world_from_local.translation).as_dvec3();
         let world = |v: u32| m * mesh.positions()[v as usize].as_dvec3() + tr;
-        for tri in mesh.triangles() {
-            match to {
-                Snap::Vertex => {
-                    for &v in tri {
-                        let p = world(v);
-                        let view = image.view(p);
-                        if -view.z >= image.near {
-                            let dist = image.pixel(view).distance(cursor);
-                            all.push(SnapWant {
-                                instance: id,
-                                feature: Feature::Vertex(v),
-                                point: p,
-                                distance: dist,
-                            });
-                        }
-                    }
-                }
-                _ => {
-                    for i in 0..3 {
-                        let (a, b) = (tri[i], tri[(i + 1) % 3]);
-                        let clipped = image.clip(&[image.view(world(a)), image.view(world(b))]);
-                        if clipped.len() < 2 {
-                            continue;
-                        }
-                        let q = closest_on_segment(
-                            cursor,
-                            image.pixel(clipped[0]),
-                            image.pixel(clipped[1]),
-                        );
-                        // The point of the 3D edge nearest the cursor's ray.
-                        let (pa, pb) = (world(a), world(b));
-                        let u = pb - pa;
-                        let w = pa - o;
-                        let den = u.dot(u) * d.dot(d) - u.dot(d).powi(2);
-                        let s = if den > 0.0 {
-                            ((u.dot(d) * d.dot(w) - d.dot(d) * u.dot(w)) / den).clamp(0.0, 1.0)
-                        } else {
-                            0.0
-                        };
+        let tris = mesh.triangles().iter().map(|_| SnapPrimitive::Triangles);
+        let lines = (0..mesh.lines().len() as u32).map(SnapPrimitive::Line);
+        let (mut vertices, mut edges) = (Vec::new(), Vec::new());
+        for (tri, on) in mesh.triangles().iter().zip(tris) {
+            vertices.extend(tri.iter().map(|&v| (v, on)));
+            edges.extend((0..3).map(|i| ([tri[i], tri[(i + 1) % 3]], on)));
+        }
+        for (&[a, b], on) in mesh.lines().iter().zip(lines) {
+            vertices.extend([(a, on), (b, on)]);
+            edges.push(([a, b], on));
+        }
+        for (k, &v) in mesh.points().iter().enumerate() {
+            vertices.push((v, SnapPrimitive::Point(k as u32)));
+        }
+        match to {
+            Snap::Vertex => {
+                for (v, primitive) in vertices {
+                    let p = world(v);
+                    let view = image.view(p);
+                    if -view.z >= image.near {
                         all.push(SnapWant {
                             instance: id,
-                            feature: Feature::Edge([a.min(b), a.max(b)]),
-                            point: pa + u * s,
-                            distance: q.distance(cursor),
+                            feature: Feature::Vertex(v),
+                            primitive,
+                            point: p,
+                            distance: image.pixel(view).distance(cursor),
                         });
                     }
+                }
+            }
+            _ => {
+                for ([a, b], primitive) in edges {
+                    let (a, b) = (a.min(b), a.max(b));
+                    let clipped = image.clip(&[image.view(world(a)), image.view(world(b))]);
+                    if clipped.len() < 2 {
+                        continue;
+                    }
+                    let q = closest_on_segment(
+                        cursor,
+                        image.pixel(clipped[0]),
+                        image.pixel(clipped[1]),
+                    );
+                    // The point of the 3D edge nearest the cursor's ray.
+                    let (pa, pb) = (world(a), world(b));
+                    let u = pb - pa;
+                    let w = pa - o;
+                    let den = u.dot(u) * d.dot(d) - u.dot(d).powi(2);
+                    let s = if den > 0.0 {
+                        ((u.dot(d) * d.dot(w) - d.dot(d) * u.dot(w)) / den).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    all.push(SnapWant {
+                        instance: id,
+                        feature: Feature::Edge([a, b]),
+                        primitive,
+                        point: pa + u * s,
+                        distance: q.distance(cursor),
+                    });
                 }
             }
         }
@@ -443,7 +461,7 @@ pub fn snap(
     all.sort_by(|a, b| {
         a.distance
             .total_cmp(&b.distance)
-            .then((a.instance, a.feature).cmp(&(b.instance, b.feature)))
+            .then((a.instance, a.feature, a.primitive).cmp(&(b.instance, b.feature, b.primitive)))
     });
     all.into_iter()
         .find(|w| through || seen(scene, image, w.point))

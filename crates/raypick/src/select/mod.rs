@@ -6,7 +6,10 @@
 //! picking line segments and points within a pixel tolerance
 //! ([`Scene::pick_lines`](crate::Scene::pick_lines),
 //! [`Scene::pick_primitive`](crate::Scene::pick_primitive)). Region
-//! selection and snapping consider triangles only.
+//! selection (`Touching`, `Enclosed`) and snapping take line segments and
+//! points as they take triangles; `Visible` is triangles only, by the ID
+//! buffer's definition: a ray through a pixel centre never hits a line or
+//! a point first, for they have no area.
 //!
 //! Pixels as [`Camera::ray_through_pixel`](crate::Camera::ray_through_pixel)
 //! takes them: `(0, 0)` is the top-left corner of the top-left pixel, `y`
@@ -68,4 +71,4 @@ use crate::Camera;
 pub use cycle::{distinct_hits, SelectCycle};
 pub use lines::{LineHit, LinePick, PointHit, PrimitiveHit};
 pub use region::{Region, RegionError, SelectMode, SelectSettings, DEFAULT_NEAR};
-pub use snap::{Feature, Occlusion, Snap, SnapHit, SnapSettings};
+pub use snap::{Feature, Occlusion, Snap, SnapHit, SnapPrimitive, SnapSettings};

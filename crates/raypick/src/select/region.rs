@@ -113,6 +113,12 @@ impl Region {
         if self.rect {
             return lo.cmpge(self.lo).all() && hi.cmple(self.hi).all();
         }
+        if lo.x == hi.x || lo.y == hi.y {
+            // A rectangle of no area is a segment (or a point), which the
+            // polygon test would take inside when it spans a notch's
+            // opening along the boundary.
+            return polygon::segment_inside(&self.points, lo, hi);
+        }
         let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
         polygon::contains(&self.points, &corners)
     }
@@ -155,19 +161,22 @@ impl Region {
 /// Which instances a region selects.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum SelectMode {
-    /// Some part of the instance's surface in front of the near plane
-    /// projects into the region (exact, per triangle: not its vertices
-    /// alone, not its box). Hidden parts count.
+    /// Some part of the instance's surface, line segments or points in
+    /// front of the near plane projects into the region (exact, per
+    /// triangle and segment: not its vertices alone, not its box). Hidden
+    /// parts count.
     #[default]
     Touching,
-    /// Every triangle's part in front of the near plane projects inside the
-    /// region, and some triangle has such a part (parts behind the near
-    /// plane are not seen, so they neither count nor disqualify). Hidden
-    /// parts count.
+    /// Every triangle's, segment's and point's part in front of the near
+    /// plane projects inside the region, and some has such a part (parts
+    /// behind the near plane are not seen, so they neither count nor
+    /// disqualify). Hidden parts count.
     Enclosed,
     /// A ray through some image pixel's centre inside the region hits the
     /// instance first (beyond the near plane): what an ID buffer of the same
-    /// image shows there, at pixel resolution.
+    /// image shows there, at pixel resolution. Triangles only: segments
+    /// and points have no area, so such a ray never hits them (an instance
+    /// of lines alone is never `Visible`); they neither select nor hide.
     Visible,
 }
 
@@ -286,10 +295,11 @@ impl<'a> SelectSettings<'a> {
 impl Scene {
     /// The instances the region of the `width × height` image of `camera`
     /// selects in `settings.mode`, ids ascending. The top-level BVH and
-    /// each instance's sphere and model BVH are culled by the frustum of
-    /// the region's bounding rectangle; the triangles left are clipped at
+    /// each instance's sphere and model BVHs (over triangles, and over
+    /// segments and points) are culled by the frustum of the region's
+    /// bounding rectangle; the triangles and segments left are clipped at
     /// the near plane, projected in f64 and tested exactly against the
-    /// region. [`SelectMode::Visible`] casts the pixel rays of each
+    /// region (a point when in front of it). [`SelectMode::Visible`] casts the pixel rays of each
     /// candidate instance's projected bounds until one hits it first (see
     /// [`crate::select`]).
     pub fn select(

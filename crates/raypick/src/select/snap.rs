@@ -1,5 +1,6 @@
 //! Snapping and tolerance picking: the vertex, edge or face nearest the
-//! cursor within a radius in pixels, visible by default.
+//! cursor within a radius in pixels, visible by default; line segments
+//! snap as edges, their ends and points as vertices.
 
 use std::ops::ControlFlow;
 
@@ -9,17 +10,20 @@ use super::polygon;
 use super::region::SelectSettings;
 use super::view::{clip_project, clip_segment, View};
 use crate::camera::Camera;
+use crate::idbuffer::Corner;
+use crate::model::Wire;
 use crate::query::{Ray, RayCastSettings};
 use crate::scene::{InstanceId, Scene};
 
 /// What to snap to.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Snap {
-    /// A mesh vertex: its projection nearest the cursor.
+    /// A mesh vertex of a triangle, an end of a line segment or a point:
+    /// its projection nearest the cursor.
     #[default]
     Vertex,
-    /// A triangle edge: the nearest point of its projection (clipped at the
-    /// near plane).
+    /// A triangle edge or a line segment: the nearest point of its
+    /// projection (clipped at the near plane).
     Edge,
     /// A triangle: 0 pixels under the cursor, else the nearest point of its
     /// projection.
@@ -50,6 +54,25 @@ pub enum Feature {
     Face(u32),
 }
 
+/// What a snapped feature belongs to: the mesh's triangles, one of its
+/// line segments, or one of its points. A vertex shared by a triangle and
+/// a segment (or an edge that is also a segment) is reported as the
+/// triangles'.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum SnapPrimitive {
+    /// A vertex, edge or face of the mesh's triangles.
+    #[default]
+    Triangles,
+    /// Segment index in the mesh's [`lines`](crate::Mesh::lines): the
+    /// feature is one of its ends ([`Feature::Vertex`]) or the segment
+    /// itself ([`Feature::Edge`], its two vertex indices).
+    Line(u32),
+    /// Index in the mesh's [`points`](crate::Mesh::points): the feature is
+    /// its [`Feature::Vertex`].
+    Point(u32),
+}
+
 /// A snap: the instance, the feature, the exact world point and its
 /// distance from the cursor in pixels.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,6 +81,8 @@ pub struct SnapHit {
     pub instance: InstanceId,
     /// The vertex, edge or face.
     pub feature: Feature,
+    /// Whether the feature is of the triangles, a line segment or a point.
+    pub primitive: SnapPrimitive,
     /// World-space point: the vertex; on an edge, its point closest to the
     /// cursor's ray; on a face, the point under the cursor, or under the
     /// nearest point of its projection. Computed in f64 from the model-space
@@ -148,6 +173,7 @@ struct Candidate {
     distance: f64,
     instance: u32,
     feature: Feature,
+    primitive: SnapPrimitive,
     /// Face: the nearest pixel of its projection; else unused.
     pixel: DVec2,
 }
@@ -190,6 +216,7 @@ impl Scene {
                 settings.admits(self, &view, point).then(|| SnapHit {
                     instance: InstanceId(c.instance),
                     feature: c.feature,
+                    primitive: c.primitive,
                     point: point.as_vec3(),
                     pixel_distance: c.distance as f32,
                 })
@@ -202,7 +229,8 @@ impl Scene {
     }
 
     /// Every feature of kind `to` within `radius` pixels of `cursor`,
-    /// nearest first (ties by instance, then feature), each once.
+    /// nearest first (ties by instance, then feature, triangles' before a
+    /// segment's or point's), each once.
     fn snap_candidates(&self, view: &View, cursor: DVec2, radius: f64, to: Snap) -> Vec<Candidate> {
         let (lo, hi) = (cursor - radius, cursor + radius);
         let mut found: Vec<Candidate> = Vec::new();
@@ -213,30 +241,45 @@ impl Scene {
             |_| false,
             |inst| {
                 let planes = view.planes(&inst, lo, hi);
-                let mesh = self.models[inst.instance.model.0 as usize].mesh();
+                let model = &self.models[inst.instance.model.0 as usize];
+                let mesh = model.mesh();
+                let mut offer = |distance: f64, feature: Feature, primitive, pixel: DVec2| {
+                    if distance <= radius {
+                        found.push(Candidate {
+                            distance,
+                            instance: inst.index,
+                            feature,
+                            primitive,
+                            pixel,
+                        });
+                    }
+                };
+                let corner = |v: u32| inst.rows().local_corner(mesh.positions()[v as usize]);
+                let in_front = |c: &Corner| c.forward >= view.near && c.h.z > 0.0;
+                // An edge's distance and nearest pixel, clipped from its
+                // smaller vertex index to its larger (`[a, b]` in that
+                // order), so that the triangles sharing it and a segment on
+                // the same two vertices round alike.
+                let edge_distance = |[a, b]: [u32; 2]| {
+                    let [(pa, _), (pb, _)] = clip_segment(&corner(a), &corner(b), view.near)?;
+                    let q = polygon::closest_on_segment(cursor, pa, pb);
+                    Some((q.distance(cursor), q))
+                };
                 let _ = view.for_each_triangle(
                     &inst,
                     |b| planes.may_meet_box(b),
                     |t| {
                         let tri = mesh.triangles()[t as usize];
-                        let corners = view.triangle(&inst, t).map(|p| inst.rows().local_corner(p));
-                        let mut offer = |distance: f64, feature: Feature, pixel: DVec2| {
-                            if distance <= radius {
-                                found.push(Candidate {
-                                    distance,
-                                    instance: inst.index,
-                                    feature,
-                                    pixel,
-                                });
-                            }
-                        };
+                        let corners = tri.map(corner);
+                        let on = SnapPrimitive::Triangles;
                         match to {
                             Snap::Vertex => {
                                 for (c, &v) in corners.iter().zip(&tri) {
-                                    if c.forward >= view.near && c.h.z > 0.0 {
+                                    if in_front(c) {
                                         offer(
                                             c.pixel.distance(cursor),
                                             Feature::Vertex(v),
+                                            on,
                                             c.pixel,
                                         );
                                     }
@@ -244,24 +287,62 @@ impl Scene {
                             }
                             Snap::Edge => {
                                 for i in 0..3 {
-                                    let j = (i + 1) % 3;
-                                    let Some([(a, _), (b, _)]) =
-                                        clip_segment(&corners[i], &corners[j], view.near)
-                                    else {
-                                        continue;
-                                    };
-                                    let q = polygon::closest_on_segment(cursor, a, b);
-                                    let e = [tri[i].min(tri[j]), tri[i].max(tri[j])];
-                                    offer(q.distance(cursor), Feature::Edge(e), q);
+                                    let (a, b) = (tri[i], tri[(i + 1) % 3]);
+                                    let e = [a.min(b), a.max(b)];
+                                    if let Some((d, q)) = edge_distance(e) {
+                                        offer(d, Feature::Edge(e), on, q);
+                                    }
                                 }
                             }
                             Snap::Face => {
                                 let (poly, n) = clip_project(corners, view.near);
                                 if n > 0 {
                                     let q = polygon::closest_in_convex(cursor, &poly[..n]);
-                                    offer(q.distance(cursor), Feature::Face(t), q);
+                                    offer(q.distance(cursor), Feature::Face(t), on, q);
                                 }
                             }
+                        }
+                        ControlFlow::Continue(())
+                    },
+                );
+                if to == Snap::Face {
+                    return ControlFlow::Continue(());
+                }
+                // Line segments and points, through the model's BVH over them.
+                let _ = model.for_each_wire_where(
+                    |b| planes.may_meet_box(b),
+                    |wire| {
+                        match (to, wire) {
+                            (Snap::Vertex, Wire::Line(k)) => {
+                                for v in mesh.lines()[k as usize] {
+                                    let c = corner(v);
+                                    if in_front(&c) {
+                                        let d = c.pixel.distance(cursor);
+                                        offer(
+                                            d,
+                                            Feature::Vertex(v),
+                                            SnapPrimitive::Line(k),
+                                            c.pixel,
+                                        );
+                                    }
+                                }
+                            }
+                            (Snap::Vertex, Wire::Point(k)) => {
+                                let v = mesh.points()[k as usize];
+                                let c = corner(v);
+                                if in_front(&c) {
+                                    let d = c.pixel.distance(cursor);
+                                    offer(d, Feature::Vertex(v), SnapPrimitive::Point(k), c.pixel);
+                                }
+                            }
+                            (_, Wire::Line(k)) => {
+                                let [a, b] = mesh.lines()[k as usize];
+                                let e = [a.min(b), a.max(b)];
+                                if let Some((d, q)) = edge_distance(e) {
+                                    offer(d, Feature::Edge(e), SnapPrimitive::Line(k), q);
+                                }
+                            }
+                            (_, Wire::Point(_)) => {}
                         }
                         ControlFlow::Continue(())
                     },
@@ -272,7 +353,11 @@ impl Scene {
         found.sort_by(|a, b| {
             a.distance
                 .total_cmp(&b.distance)
-                .then((a.instance, a.feature).cmp(&(b.instance, b.feature)))
+                .then((a.instance, a.feature, a.primitive).cmp(&(
+                    b.instance,
+                    b.feature,
+                    b.primitive,
+                )))
         });
         found.dedup_by_key(|c| (c.instance, c.feature));
         found
