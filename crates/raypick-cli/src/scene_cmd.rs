@@ -3,7 +3,7 @@
 use std::io::Write;
 
 use clap::Args;
-use raypick::{Aabb, Source};
+use raypick::{Aabb, Mesh, Source};
 use serde::Serialize;
 
 use crate::args::SceneArg;
@@ -27,6 +27,8 @@ struct InstanceLine {
     /// Column-major 3×4 `world_from_local`.
     world_from_local: [f32; 12],
     triangles: usize,
+    lines: usize,
+    points: usize,
     mirrored: bool,
     bounds_min: Option<[f32; 3]>,
     bounds_max: Option<[f32; 3]>,
@@ -39,6 +41,8 @@ struct Summary {
     instances: usize,
     unique_triangles: usize,
     instanced_triangles: usize,
+    unique_lines: usize,
+    unique_points: usize,
     bounds_min: Option<[f32; 3]>,
     bounds_max: Option<[f32; 3]>,
 }
@@ -65,6 +69,8 @@ fn bounds_text(min: Option<[f32; 3]>, max: Option<[f32; 3]>) -> String {
 pub fn run(args: &SceneArgs, out: &mut impl Write) -> Result<(), String> {
     let (scene, notes) = args.scene.load_with_notes()?;
     let io = super::io_error;
+    let count = |model, f: fn(&Mesh) -> usize| scene.model(model).map_or(0, |m| f(m.mesh()));
+    let over_models = |f: fn(&Mesh) -> usize| scene.models().iter().map(|m| f(m.mesh())).sum();
     let lines: Vec<InstanceLine> = scene
         .instances()
         .map(|(id, inst)| {
@@ -75,9 +81,9 @@ pub fn run(args: &SceneArgs, out: &mut impl Write) -> Result<(), String> {
                 model: inst.model.0,
                 source: inst.source,
                 world_from_local: inst.world_from_local.to_cols_array(),
-                triangles: scene
-                    .model(inst.model)
-                    .map_or(0, |m| m.mesh().triangles().len()),
+                triangles: count(inst.model, |m| m.triangles().len()),
+                lines: count(inst.model, |m| m.lines().len()),
+                points: count(inst.model, |m| m.points().len()),
                 mirrored: inst.is_mirrored(),
                 bounds_min,
                 bounds_max,
@@ -89,12 +95,10 @@ pub fn run(args: &SceneArgs, out: &mut impl Write) -> Result<(), String> {
         notes,
         models: scene.models().len(),
         instances: lines.len(),
-        unique_triangles: scene
-            .models()
-            .iter()
-            .map(|m| m.mesh().triangles().len())
-            .sum(),
+        unique_triangles: over_models(|m| m.triangles().len()),
         instanced_triangles: scene.instanced_triangles(),
+        unique_lines: over_models(|m| m.lines().len()),
+        unique_points: over_models(|m| m.points().len()),
         bounds_min,
         bounds_max,
     };
@@ -107,11 +111,13 @@ pub fn run(args: &SceneArgs, out: &mut impl Write) -> Result<(), String> {
     }
     writeln!(
         out,
-        "{} models, {} instances, {} unique triangles, {} instanced; bounds {}",
+        "{} models, {} instances, {} unique triangles, {} instanced, {} unique line segments, {} points; bounds {}",
         summary.models,
         summary.instances,
         summary.unique_triangles,
         summary.instanced_triangles,
+        summary.unique_lines,
+        summary.unique_points,
         bounds_text(summary.bounds_min, summary.bounds_max)
     )
     .map_err(io)?;
@@ -122,11 +128,15 @@ pub fn run(args: &SceneArgs, out: &mut impl Write) -> Result<(), String> {
         let m = &l.world_from_local;
         writeln!(
             out,
-            "instance {:>4}  model {:>3}  {:<24} {:>8} tris{}  translation [{}, {}, {}]  bounds {}",
+            "instance {:>4}  model {:>3}  {:<24} {:>8} tris{}{}  translation [{}, {}, {}]  bounds {}",
             l.instance,
             l.model,
             l.source.to_string(),
             l.triangles,
+            match (l.lines, l.points) {
+                (0, 0) => String::new(),
+                (s, p) => format!(" {s} segments {p} points"),
+            },
             if l.mirrored { "  mirrored" } else { "" },
             m[9],
             m[10],

@@ -3,7 +3,7 @@
 use std::io::Write;
 
 use clap::{Args, ValueEnum};
-use raypick::select::{Feature, Occlusion, Snap, SnapSettings};
+use raypick::select::{Feature, Occlusion, Snap, SnapPrimitive, SnapSettings};
 
 use crate::args::{parse_pair, SceneArg};
 use crate::pick::CameraArgs;
@@ -11,9 +11,9 @@ use crate::pick::CameraArgs;
 /// `--to`.
 #[derive(Clone, Copy, ValueEnum)]
 pub enum SnapArg {
-    /// A mesh vertex.
+    /// A mesh vertex: a triangle's corner, a line segment's end, a point.
     Vertex,
-    /// A triangle edge.
+    /// A triangle edge or a line segment.
     Edge,
     /// A triangle.
     Face,
@@ -49,7 +49,9 @@ pub struct SnapArgs {
     #[command(flatten)]
     camera: CameraArgs,
     /// One JSON line: `{"hit":true,"kind":"vertex","instance":..,"vertex":..,"point":[..],"pixel_distance":..}`
-    /// (an edge gives `"edge":[a,b]`, a face `"triangle":t`), or `{"hit":false}`.
+    /// (an edge gives `"edge":[a,b]`, a face `"triangle":t`; a line segment's
+    /// feature adds `"segment":k`, a point's `"point_index":k`), or
+    /// `{"hit":false}`.
     #[arg(long)]
     json: bool,
 }
@@ -97,6 +99,14 @@ pub fn run(args: &SnapArgs, out: &mut impl Write) -> Result<(), String> {
             vertex,
             edge,
             triangle,
+            segment: match hit.primitive {
+                SnapPrimitive::Line(k) => Some(k),
+                _ => None,
+            },
+            point_index: match hit.primitive {
+                SnapPrimitive::Point(k) => Some(k),
+                _ => None,
+            },
             point: hit.point.to_array(),
             pixel_distance: hit.pixel_distance,
         };
@@ -107,6 +117,11 @@ pub fn run(args: &SnapArgs, out: &mut impl Write) -> Result<(), String> {
             Feature::Vertex(v) => format!("vertex {v}"),
             Feature::Edge([a, b]) => format!("edge {a}-{b}"),
             Feature::Face(t) => format!("triangle {t}"),
+        };
+        let what = match hit.primitive {
+            SnapPrimitive::Triangles => what,
+            SnapPrimitive::Line(k) => format!("{what} (line segment {k})"),
+            SnapPrimitive::Point(k) => format!("{what} (point {k})"),
         };
         writeln!(
             out,
@@ -132,6 +147,10 @@ struct SnapLine {
     edge: Option<[u32; 2]>,
     #[serde(skip_serializing_if = "Option::is_none")]
     triangle: Option<u32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    segment: Option<u32>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    point_index: Option<u32>,
     point: [f32; 3],
     pixel_distance: f32,
 }

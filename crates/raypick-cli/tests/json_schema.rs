@@ -134,6 +134,57 @@ fn every_subcommand_prints_the_objects_of_the_page() {
     );
     check("ray-line", &plain[0]);
     assert!(!plain[0].contains("kind"), "{}", plain[0]);
+    // snap: a triangle's vertex, a segment as an edge, a lone point, a face
+    // and a miss, on the triangle with a segment in front and a point
+    // beside it.
+    let snap_obj = dir.join("snap.obj");
+    std::fs::write(
+        &snap_obj,
+        "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\nv -2 0 1\nv 2 0 1\nl 4 5\nv 1.5 1.5 0\np 6\n",
+    )
+    .unwrap();
+    let mut printed = Vec::new();
+    for (pixel, to) in [
+        ("400,157", "vertex"),
+        ("400,302", "edge"),
+        ("622,82", "vertex"),
+        ("400,330", "face"),
+        ("1,599", "vertex"),
+    ] {
+        let args = [
+            "snap",
+            snap_obj.to_str().unwrap(),
+            "--json",
+            "--eye",
+            "0,0,5",
+            "--target",
+            "0,0,0",
+            "--pixel",
+            pixel,
+            "--to",
+            to,
+        ];
+        for line in lines(&args, "") {
+            check("snap-line", &line);
+            let v = support::json(&line);
+            printed.push((
+                v["kind"].clone(),
+                v.get("segment").is_some(),
+                v.get("point_index").is_some(),
+            ));
+        }
+    }
+    let j = |s: &str| serde_json::json!(s);
+    assert_eq!(
+        printed,
+        [
+            (j("vertex"), false, false),
+            (j("edge"), true, false),
+            (j("vertex"), false, true),
+            (j("face"), false, false),
+            (serde_json::Value::Null, false, false),
+        ]
+    );
     std::fs::remove_dir_all(&dir).ok();
     // cast, one hit and every hit: a hit, a miss, a comment.
     let rays = "-10 0.7 0 1 0 0\n# none\n0 100 0 0 1 0\n";
