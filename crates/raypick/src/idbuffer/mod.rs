@@ -19,6 +19,12 @@
 //!   object a spaced 8-bit RGB(A) colour, read back with a tolerance, with
 //!   the interpolation at edges of a multisampled read.
 //!
+//! Triangles only: a mesh's line segments and points are not drawn. They
+//! have no area, so the triangle a ray through a pixel centre hits first
+//! is the whole of the definition (the one `SelectMode::Visible` shares);
+//! lines drawn a pixel wide would be a second, tolerance-based answer that
+//! [`Scene::pick_lines`](crate::Scene::pick_lines) gives exactly.
+//!
 //! ```
 //! use raypick::glam::Vec3;
 //! use raypick::idbuffer::{IdBufferSettings, Rect};
