@@ -256,12 +256,12 @@ impl Scene {
                 };
                 let corner = |v: u32| inst.rows().local_corner(mesh.positions()[v as usize]);
                 let in_front = |c: &Corner| c.forward >= view.near && c.h.z > 0.0;
-                // An edge's distance and nearest pixel, clipped from its
-                // smaller vertex index to its larger (`[a, b]` in that
-                // order), so that the triangles sharing it and a segment on
-                // the same two vertices round alike.
-                let edge_distance = |[a, b]: [u32; 2]| {
-                    let [(pa, _), (pb, _)] = clip_segment(&corner(a), &corner(b), view.near)?;
+                // An edge's distance and nearest pixel, clipped from the
+                // corner of its smaller vertex index to its larger's (`a`,
+                // `b` in that order), so that the triangles sharing it and a
+                // segment on the same two vertices round alike.
+                let edge_distance = |a: &Corner, b: &Corner| {
+                    let [(pa, _), (pb, _)] = clip_segment(a, b, view.near)?;
                     let q = polygon::closest_on_segment(cursor, pa, pb);
                     Some((q.distance(cursor), q))
                 };
@@ -287,9 +287,10 @@ impl Scene {
                             }
                             Snap::Edge => {
                                 for i in 0..3 {
-                                    let (a, b) = (tri[i], tri[(i + 1) % 3]);
-                                    let e = [a.min(b), a.max(b)];
-                                    if let Some((d, q)) = edge_distance(e) {
+                                    let j = (i + 1) % 3;
+                                    let (i, j) = if tri[i] < tri[j] { (i, j) } else { (j, i) };
+                                    let e = [tri[i], tri[j]];
+                                    if let Some((d, q)) = edge_distance(&corners[i], &corners[j]) {
                                         offer(d, Feature::Edge(e), on, q);
                                     }
                                 }
@@ -338,7 +339,7 @@ impl Scene {
                             (_, Wire::Line(k)) => {
                                 let [a, b] = mesh.lines()[k as usize];
                                 let e = [a.min(b), a.max(b)];
-                                if let Some((d, q)) = edge_distance(e) {
+                                if let Some((d, q)) = edge_distance(&corner(e[0]), &corner(e[1])) {
                                     offer(d, Feature::Edge(e), SnapPrimitive::Line(k), q);
                                 }
                             }
