@@ -54,6 +54,34 @@ struct Counts {
     enclosed_wires: usize,
     /// A mixed instance Enclosed by its triangles but not by its lines.
     enclosed_changed: usize,
+    /// A Touching answer with an instance of lines alone one of whose
+    /// segments crosses the near plane.
+    touching_crossing: usize,
+}
+
+/// The instances of lines alone with a segment crossing the near plane.
+fn crossing_near(scene: &Scene, image: &Image) -> BTreeSet<u32> {
+    let mut out = BTreeSet::new();
+    for (id, inst) in scene.instances() {
+        let mesh = scene.model(inst.model).unwrap().mesh();
+        if !mesh.triangles().is_empty() {
+            continue;
+        }
+        let depth = |v: u32| {
+            let p = inst
+                .world_from_local
+                .transform_point3(mesh.positions()[v as usize]);
+            -image.view(p.as_dvec3()).z
+        };
+        if mesh
+            .lines()
+            .iter()
+            .any(|&[a, b]| (depth(a) >= image.near) != (depth(b) >= image.near))
+        {
+            out.insert(id.0);
+        }
+    }
+    out
 }
 
 fn region_case(
@@ -97,6 +125,7 @@ fn region_case(
     let want = line_oracle::touching(&scene, &image, &polygon);
     prop_assert_eq!(&got, &want, "touching, seed {}", seed);
     counts.touching_wires += want.iter().any(|i| only.contains(i)) as usize;
+    counts.touching_crossing += !want.is_disjoint(&crossing_near(&scene, &image)) as usize;
     let enclosed = settings.with_mode(SelectMode::Enclosed);
     let got = ids(scene.select(&camera, W, H, &region, &enclosed));
     let want = line_oracle::enclosed(&scene, &image, &polygon);
@@ -114,7 +143,7 @@ fn region_case(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(300))]
+    #![proptest_config(ProptestConfig::with_cases(1000))]
     #[test]
     fn region_selection_of_lines_and_points_agrees_with_brute_force(
         seed in any::<u64>(), camera in 0usize..3, region in 0usize..6,
@@ -131,7 +160,10 @@ fn the_random_region_cases_select_lines_and_lines_change_enclosed() {
         region_case(seed, seed as usize % 3, seed as usize % 6, &mut counts).unwrap();
     }
     assert!(
-        counts.touching_wires >= 30 && counts.enclosed_wires >= 10 && counts.enclosed_changed >= 3,
+        counts.touching_wires >= 30
+            && counts.enclosed_wires >= 10
+            && counts.enclosed_changed >= 3
+            && counts.touching_crossing >= 5,
         "{counts:?}"
     );
 }
@@ -220,7 +252,7 @@ fn snap_case(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(300))]
+    #![proptest_config(ProptestConfig::with_cases(1000))]
     #[test]
     fn snapping_to_lines_and_points_agrees_with_brute_force(
         seed in any::<u64>(), camera in 0usize..3, edge in any::<bool>(), through in any::<bool>(),
