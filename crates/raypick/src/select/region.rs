@@ -10,8 +10,9 @@ use glam::{DVec2, Vec2};
 use thiserror::Error;
 
 use super::ids::IdSet;
+use super::line_region;
 use super::polygon;
-use super::view::{clip_project, InstanceView, Met, View};
+use super::view::{clip_project, InstanceView, Met, Planes, View};
 use crate::camera::Camera;
 use crate::model::Model;
 use crate::query::{InstanceScope, Scoped};
@@ -111,11 +112,18 @@ impl Region {
         if self.rect {
             return lo.cmpge(self.lo).all() && hi.cmple(self.hi).all();
         }
+        if lo.x == hi.x || lo.y == hi.y {
+            // A rectangle of no area is a segment (or a point), which the
+            // polygon test would take inside when it spans a notch's
+            // opening along the boundary.
+            return polygon::segment_inside(&self.points, lo, hi);
+        }
         let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
         polygon::contains(&self.points, &corners)
     }
 
-    /// Whether the clipped, projected triangle `poly` meets the region.
+    /// Whether the clipped, projected triangle `poly` (or segment `[a, b]`,
+    /// or point `[p]`) meets the region.
     pub(crate) fn meets(&self, poly: &[DVec2]) -> bool {
         if poly.is_empty() {
             return false;
@@ -134,33 +142,40 @@ impl Region {
         polygon::overlaps(poly, &self.points)
     }
 
-    /// Whether the clipped, projected triangle `poly` lies inside the region.
+    /// Whether the clipped, projected triangle `poly` (or segment `[a, b]`,
+    /// or point `[p]`) lies inside the region.
     pub(crate) fn holds(&self, poly: &[DVec2]) -> bool {
         if self.rect {
             return poly
                 .iter()
                 .all(|p| p.cmpge(self.lo).all() && p.cmple(self.hi).all());
         }
-        polygon::contains(&self.points, poly)
+        match *poly {
+            [a, b] => polygon::segment_inside(&self.points, a, b),
+            _ => polygon::contains(&self.points, poly),
+        }
     }
 }
 
 /// Which instances a region selects.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum SelectMode {
-    /// Some part of the instance's surface in front of the near plane
-    /// projects into the region (exact, per triangle: not its vertices
-    /// alone, not its box). Hidden parts count.
+    /// Some part of the instance's surface, line segments or points in
+    /// front of the near plane projects into the region (exact, per
+    /// triangle and segment: not its vertices alone, not its box). Hidden
+    /// parts count.
     #[default]
     Touching,
-    /// Every triangle's part in front of the near plane projects inside the
-    /// region, and some triangle has such a part (parts behind the near
-    /// plane are not seen, so they neither count nor disqualify). Hidden
-    /// parts count.
+    /// Every triangle's, segment's and point's part in front of the near
+    /// plane projects inside the region, and some has such a part (parts
+    /// behind the near plane are not seen, so they neither count nor
+    /// disqualify). Hidden parts count.
     Enclosed,
     /// A ray through some image pixel's centre inside the region hits the
     /// instance first (beyond the near plane): what an ID buffer of the same
-    /// image shows there, at pixel resolution.
+    /// image shows there, at pixel resolution. Triangles only: segments
+    /// and points have no area, so such a ray never hits them (an instance
+    /// of lines alone is never `Visible`); they neither select nor hide.
     Visible,
 }
 
@@ -250,10 +265,11 @@ impl<'a> SelectSettings<'a> {
 impl Scene {
     /// The instances the region of the `width × height` image of `camera`
     /// selects in `settings.mode`, ids ascending. The top-level BVH and
-    /// each instance's sphere and model BVH are culled by the frustum of
-    /// the region's bounding rectangle; the triangles left are clipped at
+    /// each instance's sphere and model BVHs (over triangles, and over
+    /// segments and points) are culled by the frustum of the region's
+    /// bounding rectangle; the triangles and segments left are clipped at
     /// the near plane, projected in f64 and tested exactly against the
-    /// region. [`SelectMode::Visible`] casts the pixel rays of each
+    /// region (a point when in front of it). [`SelectMode::Visible`] casts the pixel rays of each
     /// candidate instance's projected bounds until one hits it first (see
     /// [`crate::select`]).
     pub fn select(
@@ -342,16 +358,9 @@ impl Scene {
 }
 
 /// Whether some triangle of `inst` touches `region` (the first found
-/// ends the walk), with `lo..hi` the region's bounds, whose frustum culls
-/// the BVH.
-fn instance_touches(
-    view: &View,
-    inst: &InstanceView,
-    region: &Region,
-    lo: DVec2,
-    hi: DVec2,
-) -> bool {
-    let planes = view.planes(inst, lo, hi);
+/// ends the walk); `planes`, the frustum of the region's bounds in the
+/// instance's model space, culls the BVH.
+fn instance_touches(view: &View, inst: &InstanceView, region: &Region, planes: &Planes) -> bool {
     view.for_each_triangle(
         inst,
         |b| planes.may_meet_box(b),
@@ -368,7 +377,8 @@ fn instance_touches(
     .is_break()
 }
 
-/// The instances in view whose model is not empty and that lie under a
+/// The instances in view whose model is not empty (it has triangles,
+/// segments or points) and that lie under a
 /// top-level box proven inside the region (taken whole, with no test of
 /// their own) or that `selects` takes. The region's rectangle and the near
 /// plane cull the top-level boxes; `selects` gets the instance, its model
@@ -386,9 +396,12 @@ fn instances_where(
         .scene
         .models
         .iter()
-        .map(|m| !m.mesh().triangles().is_empty())
+        .map(|m| {
+            let mesh = m.mesh();
+            !(mesh.triangles().is_empty() && mesh.lines().is_empty() && mesh.points().is_empty())
+        })
         .collect();
-    let has_triangles = |inst: &Instance| nonempty[inst.model.0 as usize];
+    let has_content = |inst: &Instance| nonempty[inst.model.0 as usize];
     let _ = view.walk_instances(
         lo,
         hi,
@@ -399,7 +412,7 @@ fn instances_where(
                 Met::Held(indices) => indices.iter().for_each(|&i| held.insert(i)),
                 Met::Seen(inst) => {
                     let model = &view.scene.models[inst.instance.model.0 as usize];
-                    if has_triangles(inst.instance) && selects(&inst, model, &holds_rect) {
+                    if has_content(inst.instance) && selects(&inst, model, &holds_rect) {
                         found.insert(inst.index);
                     }
                 }
@@ -409,7 +422,7 @@ fn instances_where(
     );
     // The instances taken whole, read in index order.
     for index in held.iter() {
-        if view.accepted(index).is_some_and(has_triangles) {
+        if view.accepted(index).is_some_and(has_content) {
             found.insert(index);
         }
     }
@@ -419,8 +432,12 @@ fn instances_where(
 fn touching_instances(view: &View, region: &Region) -> IdSet {
     let (lo, hi) = region.lo_hi();
     instances_where(view, region, |inst, model, holds_rect| {
-        view.box_inside(inst, &model.aabb(), holds_rect)
-            || instance_touches(view, inst, region, lo, hi)
+        if view.box_inside(inst, &model.aabb(), holds_rect) {
+            return true;
+        }
+        let planes = view.planes(inst, lo, hi);
+        (!model.mesh().triangles().is_empty() && instance_touches(view, inst, region, &planes))
+            || line_region::wires_touch(view, inst, region, &planes)
     })
 }
 
@@ -429,34 +446,56 @@ fn enclosed_instances(view: &View, region: &Region) -> IdSet {
         if view.box_inside(inst, &model.aabb(), holds_rect) {
             return true;
         }
-        // Boxes wholly inside hold only triangles inside, all in front.
-        let seen = Cell::new(false);
-        let mut escaped = false;
-        let _ = view.for_each_triangle(
-            inst,
-            |b| {
-                if view.box_inside(inst, b, holds_rect) {
-                    seen.set(true);
-                    false
-                } else {
-                    true
-                }
-            },
-            |t| {
-                let corners = view.triangle(inst, t).map(|p| inst.rows().local_corner(p));
-                let (poly, n) = clip_project(corners, view.near);
-                if n == 0 {
-                    return ControlFlow::Continue(());
-                }
-                seen.set(true);
-                if region.holds(&poly[..n]) {
-                    ControlFlow::Continue(())
-                } else {
-                    escaped = true;
-                    ControlFlow::Break(())
-                }
-            },
-        );
-        seen.get() && !escaped
+        let (seen, escaped) = if model.mesh().triangles().is_empty() {
+            (false, false)
+        } else {
+            triangles_enclosed(view, inst, region, holds_rect)
+        };
+        if escaped {
+            return false;
+        }
+        let (wires_seen, wires_escaped) =
+            line_region::wires_enclosed(view, inst, region, holds_rect);
+        (seen || wires_seen) && !wires_escaped
     })
+}
+
+/// Of the triangles of `inst`: whether some part of one is in front of
+/// the near plane, and whether such a part leaves `region` (`(seen,
+/// escaped)`; the walk ends at the first that leaves).
+fn triangles_enclosed(
+    view: &View,
+    inst: &InstanceView,
+    region: &Region,
+    holds_rect: &dyn Fn(DVec2, DVec2) -> bool,
+) -> (bool, bool) {
+    // Boxes wholly inside hold only triangles inside, all in front.
+    let seen = Cell::new(false);
+    let mut escaped = false;
+    let _ = view.for_each_triangle(
+        inst,
+        |b| {
+            if view.box_inside(inst, b, holds_rect) {
+                seen.set(true);
+                false
+            } else {
+                true
+            }
+        },
+        |t| {
+            let corners = view.triangle(inst, t).map(|p| inst.rows().local_corner(p));
+            let (poly, n) = clip_project(corners, view.near);
+            if n == 0 {
+                return ControlFlow::Continue(());
+            }
+            seen.set(true);
+            if region.holds(&poly[..n]) {
+                ControlFlow::Continue(())
+            } else {
+                escaped = true;
+                ControlFlow::Break(())
+            }
+        },
+    );
+    (seen.get(), escaped)
 }
