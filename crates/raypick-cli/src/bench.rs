@@ -1,5 +1,5 @@
 //! `raypick bench`: the bench of [`raypick_eval::bench`] on the scene
-//! ladder, printed as a table (or JSON lines) and written to `--out-dir` as
+//! ladder and the shared real models, printed as a table (or JSON lines) and written to `--out-dir` as
 //! `bench.md` and `bench.svg`.
 
 use std::io::Write;
@@ -17,6 +17,10 @@ pub struct BenchArgs {
     /// A reduced ladder and fewer picks: under a minute.
     #[arg(long)]
     quick: bool,
+    /// Also the shared real models (teapot, bunny, 202k dragon from the
+    /// models folder, one mesh each), always measured without --quick.
+    #[arg(long)]
+    models: bool,
     /// One JSON object per (rung, method) instead of the table.
     #[arg(long)]
     json: bool,
@@ -28,14 +32,17 @@ pub struct BenchArgs {
 /// Runs `bench`.
 pub fn run(args: &BenchArgs, out: &mut impl Write) -> Result<(), String> {
     let mut dir = OutDir::prepare(&args.out_dir)?;
-    let config = BenchConfig { quick: args.quick };
-    let mut progress = RungProgress::new(config.ladder().len(), "bench");
+    let config = BenchConfig {
+        quick: args.quick,
+        models: args.models || !args.quick,
+    };
+    let mut progress = RungProgress::new(config.scenes(), "bench");
     let report = measured(args.json, out, |on_row| {
         measure(&config, |row| {
             progress.row(row.instances, row.triangles, row.method);
             on_row(row);
         })
-    })?;
+    })??;
     progress.finish();
     write_table(args.json, out, &report.table(), &mut dir, "bench.md")?;
     let chart = dir.path("bench.svg");

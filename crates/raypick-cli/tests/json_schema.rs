@@ -230,6 +230,7 @@ fn every_subcommand_prints_the_objects_of_the_page() {
     // bench, accuracy and idbuffer --bench take minutes even reduced: their
     // lines are these rows, printed by serde_json as they are measured.
     let bench = Row {
+        scene: "ladder",
         instances: 10,
         triangles: 992,
         method: "raypick-watertight",

@@ -13,12 +13,17 @@ use raypick::{Kernel, Ray, RayCastSettings};
 use serde::Serialize;
 
 use crate::chart::{log_log, Labels, Series};
+use crate::models::{shared_meshes, SHARED_MESHES};
 use crate::view_space::{pick_view_space, ViewSpaceFlavour};
-use crate::workload::{grid_scene, RaySet, Workload};
+use crate::workload::{grid_scene, model_scene, RaySet, Workload};
 
 /// One measured (rung, method).
 #[derive(Serialize, Clone, Debug)]
 pub struct Row {
+    /// What was measured: `ladder` for a rung of the procedural teapot
+    /// ladder, else the shared model's name ([`SHARED_MESHES`]: `teapot`,
+    /// `bunny`, `dragon`; one instance, the identity transform).
+    pub scene: &'static str,
     /// Instances in the rung's scene.
     pub instances: usize,
     /// Triangles of its one model.
@@ -332,7 +337,14 @@ fn embree_methods<'a>(
 pub struct BenchConfig {
     /// A reduced ladder and fewer picks: seconds instead of minutes.
     pub quick: bool,
+    /// After the ladder, the shared real models ([`SHARED_MESHES`]), each
+    /// as one mesh in a scene of one instance with the identity transform,
+    /// with [`MODEL_PICKS`] rays per set whether `quick` or not.
+    pub models: bool,
 }
+
+/// Rays per set on the shared models (about two seconds a model).
+pub const MODEL_PICKS: usize = 3000;
 
 impl BenchConfig {
     /// The rungs [`run`] measures, in order: (instances, triangles per
@@ -344,11 +356,19 @@ impl BenchConfig {
             &FULL
         }
     }
+
+    /// How many scenes [`run`] measures: the ladder's rungs and the shared
+    /// models (whether or not their folder turns out to be there).
+    pub fn scenes(&self) -> usize {
+        self.ladder().len() + if self.models { SHARED_MESHES.len() } else { 0 }
+    }
 }
 
 /// Rays per second of one rung's batch.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct Throughput {
+    /// What was measured ([`Row::scene`]).
+    pub scene: &'static str,
     /// Instances in the rung's scene.
     pub instances: usize,
     /// Triangles of its one model.
@@ -370,84 +390,109 @@ pub struct BenchReport {
     pub throughput: Vec<Throughput>,
 }
 
-/// Measures every method on the ladder, calling `on_row` as each row is
-/// measured (for JSON lines and progress).
-pub fn run(config: &BenchConfig, mut on_row: impl FnMut(&Row)) -> BenchReport {
-    let ladder = config.ladder();
+/// Measures every method on the ladder and then, with `models`, on the
+/// shared real models, calling `on_row` as each row is measured (for JSON
+/// lines and progress). Where the models folder is absent the models are
+/// skipped with a notice; an error where it is required
+/// (`RAYPICK_REQUIRE_MODELS=1`) or a model does not load.
+pub fn run(config: &BenchConfig, mut on_row: impl FnMut(&Row)) -> Result<BenchReport, String> {
     let (picks, warmup) = if config.quick {
         (500, 100)
     } else {
         (3000, 500)
     };
     let mut report = BenchReport::default();
-    for &(instances, triangles) in ladder {
+    for &(instances, triangles) in config.ladder() {
         let w = grid_scene(instances, triangles, 1);
-        let tris = w.scene.models()[0].mesh().triangles().len();
-        let methods = methods(&w);
-        for set in RaySet::ALL {
-            let rays = set.rays(&w, picks, 2);
-            let settings = RayCastSettings::default();
-            let hits = rays
-                .iter()
-                .filter(|r| w.scene.cast_ray_bare(r, &settings).is_some())
-                .count();
-            // First an empty pick: what the timing itself costs (a clock
-            // read and the call through `dyn Fn`, about 20 ns here),
-            // measured in the same rounds as the methods and subtracted
-            // from each.
-            let empty = |_: &Ray| false;
-            let fast: Vec<&dyn Fn(&Ray) -> bool> = std::iter::once(&empty as &dyn Fn(&Ray) -> bool)
-                .chain(methods.iter().filter(|m| !m.brute_force).map(|m| &*m.pick))
-                .collect();
-            let mut fast_latencies = repeated_latencies(&fast, &rays, warmup).into_iter();
-            let (harness_ns, _, _, harness_batch) = fast_latencies.next().expect("the empty pick");
-            for m in &methods {
-                // The brute-force baselines take milliseconds a pick: only
-                // on the aimed rays they were built to compare.
-                let (median_ns, p99_ns, n, batch) = match (m.brute_force, set) {
-                    (false, _) => fast_latencies.next().expect("one per fast method"),
-                    (true, RaySet::Aimed) => {
-                        let (median, p99, n) = latency(&*m.pick, &rays, 1, 2.0);
-                        (median, p99, n, f64::NAN)
-                    }
-                    (true, _) => continue,
-                };
-                let row = Row {
-                    instances,
-                    triangles: tris,
-                    method: m.name,
-                    rays: set.name(),
-                    hit_fraction: hits as f64 / rays.len().max(1) as f64,
-                    median_ns: (median_ns - harness_ns).max(0.0),
-                    p99_ns: (p99_ns - harness_ns).max(0.0),
-                    // NaN (not measured) stays NaN: `f64::max` would make it 0.
-                    batch_ns: if batch.is_nan() {
-                        batch
-                    } else {
-                        (batch - harness_batch).max(0.0)
-                    },
-                    build_ms: m.build_ms,
-                    bytes_per_triangle: m.bytes_per_triangle,
-                    picks: n,
-                    harness_ns,
-                    profile: PROFILE,
-                    isa: raypick::query::InstructionSet::current().name(),
-                };
-                on_row(&row);
-                report.rows.push(row);
-            }
-        }
-        let rays = RaySet::Aimed.rays(&w, picks, 2);
-        let (one_thread, all_threads, threads) = batch_throughput(&w, &rays);
-        report.throughput.push(Throughput {
-            instances,
-            triangles: tris,
-            one_thread,
-            all_threads,
-            threads,
-        });
+        measure_scene(&w, "ladder", picks, warmup, &mut report, &mut on_row);
     }
-    report
+    if config.models {
+        for (name, mesh) in shared_meshes()? {
+            let w = model_scene(mesh, raypick::BvhPreset::default());
+            measure_scene(&w, name, MODEL_PICKS, 500, &mut report, &mut on_row);
+        }
+    }
+    Ok(report)
+}
+
+/// Every method on every ray set of `w` (`picks` rays a set, `warmup`
+/// picks before each timed pass), and its throughput, added to `report`
+/// under the scene name `scene`.
+fn measure_scene(
+    w: &Workload,
+    scene: &'static str,
+    picks: usize,
+    warmup: usize,
+    report: &mut BenchReport,
+    on_row: &mut impl FnMut(&Row),
+) {
+    let instances = w.scene.instances().count();
+    let tris = w.scene.models()[0].mesh().triangles().len();
+    let methods = methods(w);
+    for set in RaySet::ALL {
+        let rays = set.rays(w, picks, 2);
+        let settings = RayCastSettings::default();
+        let hits = rays
+            .iter()
+            .filter(|r| w.scene.cast_ray_bare(r, &settings).is_some())
+            .count();
+        // First an empty pick: what the timing itself costs (a clock
+        // read and the call through `dyn Fn`, about 20 ns here),
+        // measured in the same rounds as the methods and subtracted
+        // from each.
+        let empty = |_: &Ray| false;
+        let fast: Vec<&dyn Fn(&Ray) -> bool> = std::iter::once(&empty as &dyn Fn(&Ray) -> bool)
+            .chain(methods.iter().filter(|m| !m.brute_force).map(|m| &*m.pick))
+            .collect();
+        let mut fast_latencies = repeated_latencies(&fast, &rays, warmup).into_iter();
+        let (harness_ns, _, _, harness_batch) = fast_latencies.next().expect("the empty pick");
+        for m in &methods {
+            // The brute-force baselines take milliseconds a pick: only
+            // on the aimed rays they were built to compare.
+            let (median_ns, p99_ns, n, batch) = match (m.brute_force, set) {
+                (false, _) => fast_latencies.next().expect("one per fast method"),
+                (true, RaySet::Aimed) => {
+                    let (median, p99, n) = latency(&*m.pick, &rays, 1, 2.0);
+                    (median, p99, n, f64::NAN)
+                }
+                (true, _) => continue,
+            };
+            let row = Row {
+                scene,
+                instances,
+                triangles: tris,
+                method: m.name,
+                rays: set.name(),
+                hit_fraction: hits as f64 / rays.len().max(1) as f64,
+                median_ns: (median_ns - harness_ns).max(0.0),
+                p99_ns: (p99_ns - harness_ns).max(0.0),
+                // NaN (not measured) stays NaN: `f64::max` would make it 0.
+                batch_ns: if batch.is_nan() {
+                    batch
+                } else {
+                    (batch - harness_batch).max(0.0)
+                },
+                build_ms: m.build_ms,
+                bytes_per_triangle: m.bytes_per_triangle,
+                picks: n,
+                harness_ns,
+                profile: PROFILE,
+                isa: raypick::query::InstructionSet::current().name(),
+            };
+            on_row(&row);
+            report.rows.push(row);
+        }
+    }
+    let rays = RaySet::Aimed.rays(w, picks, 2);
+    let (one_thread, all_threads, threads) = batch_throughput(w, &rays);
+    report.throughput.push(Throughput {
+        scene,
+        instances,
+        triangles: tris,
+        one_thread,
+        all_threads,
+        threads,
+    });
 }
 
 impl BenchReport {
@@ -456,8 +501,8 @@ impl BenchReport {
         render_table(&self.rows, &self.throughput)
     }
 
-    /// Latency against instanced triangles, log–log, one line per method,
-    /// as SVG.
+    /// Latency against instanced triangles on the ladder, log–log, one line
+    /// per method, as SVG.
     pub fn write_chart(&self, path: &Path) -> Result<(), String> {
         draw_chart(&self.rows, path)
     }
@@ -499,19 +544,21 @@ fn batch_throughput(w: &Workload, rays: &[Ray]) -> (f64, f64, usize) {
 
 fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
     let mut s = format!("{}\n\n", measured_build());
-    s += "| instances | triangles/model | rays (hit %) | method | median ns | p99 ns | batch ns/ray | × raypick-watertight | build ms | BVH+tri bytes/tri |\n|---:|---:|---|---|---:|---:|---:|---:|---:|---:|\n";
+    s += "| scene | instances | triangles/model | rays (hit %) | method | median ns | p99 ns | batch ns/ray | × raypick-watertight | build ms | BVH+tri bytes/tri |\n|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|\n";
     for r in rows {
         let base = rows
             .iter()
             .find(|b| {
-                b.instances == r.instances
+                b.scene == r.scene
+                    && b.instances == r.instances
                     && b.triangles == r.triangles
                     && b.rays == r.rays
                     && b.method == "raypick-watertight"
             })
             .map_or(f64::NAN, |b| b.median_ns);
         s += &format!(
-            "| {} | {} | {} ({:.0} %) | {} | {:.0} | {:.0} | {} | {:.2} | {:.1} | {} |\n",
+            "| {} | {} | {} | {} ({:.0} %) | {} | {:.0} | {:.0} | {} | {:.2} | {:.1} | {} |\n",
+            r.scene,
             r.instances,
             r.triangles,
             r.rays,
@@ -548,21 +595,26 @@ fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
     if tiny {
         s += &tinybvh_note();
     }
-    s += "\n| instances | triangles/model | instanced triangles | rays | speedup over view-relative | speedup over view-naive | raypick-bare / embree | raypick-watertight / embree-hit |";
+    s += "\n| scene | instances | triangles/model | instanced triangles | rays | speedup over view-relative | speedup over view-naive | raypick-bare / embree | raypick-watertight / embree-hit |";
     s += if tiny {
-        " raypick-bare / tinybvh | raypick-watertight / tinybvh-hit |\n|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|\n"
+        " raypick-bare / tinybvh | raypick-watertight / tinybvh-hit |\n|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|\n"
     } else {
-        "\n|---:|---:|---:|---|---:|---:|---:|---:|\n"
+        "\n|---|---:|---:|---:|---|---:|---:|---:|---:|\n"
     };
-    let mut rungs: Vec<(usize, usize, &str)> = rows
+    let mut rungs: Vec<(&str, usize, usize, &str)> = rows
         .iter()
-        .map(|r| (r.instances, r.triangles, r.rays))
+        .map(|r| (r.scene, r.instances, r.triangles, r.rays))
         .collect();
     rungs.dedup();
-    for (i, t, rays) in rungs {
+    for (scene, i, t, rays) in rungs {
         let row = |m: &str| {
-            rows.iter()
-                .find(|r| r.instances == i && r.triangles == t && r.rays == rays && r.method == m)
+            rows.iter().find(|r| {
+                r.scene == scene
+                    && r.instances == i
+                    && r.triangles == t
+                    && r.rays == rays
+                    && r.method == m
+            })
         };
         let median = |m: &str| row(m).map(|r| r.median_ns);
         let batch = |m: &str| row(m).map(|r| r.batch_ns);
@@ -576,7 +628,7 @@ fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
         };
         let base = median("raypick-watertight");
         s += &format!(
-            "| {i} | {t} | {} | {rays} | {} | {} | {} | {} |",
+            "| {scene} | {i} | {t} | {} | {rays} | {} | {} | {} | {} |",
             i * t,
             ratio(median("view-relative"), base),
             ratio(median("view-naive"), base),
@@ -598,11 +650,11 @@ fn render_table(rows: &[Row], throughput: &[Throughput]) -> String {
         }
         s += "\n";
     }
-    s += "\n| instances | triangles/model | rays/s, 1 thread | rays/s, all threads | threads |\n|---:|---:|---:|---:|---:|\n";
+    s += "\n| scene | instances | triangles/model | rays/s, 1 thread | rays/s, all threads | threads |\n|---|---:|---:|---:|---:|---:|\n";
     for t in throughput {
         s += &format!(
-            "| {} | {} | {:.0} | {:.0} | {} |\n",
-            t.instances, t.triangles, t.one_thread, t.all_threads, t.threads
+            "| {} | {} | {} | {:.0} | {:.0} | {} |\n",
+            t.scene, t.instances, t.triangles, t.one_thread, t.all_threads, t.threads
         );
     }
     s
@@ -615,11 +667,12 @@ fn tinybvh_note() -> String {
         format!("{} ({})", l.name(), l.isa())
     });
     format!(
-        "\ntinybvh 1.6.7 ran {layout} on the one-instance rungs, over the mesh moved to world space (one-thread build; bytes are its node and leaf data); its ratios are of batch ns per ray, measured in the same rounds.\n"
+        "\ntinybvh 1.6.7 ran {layout} on the one-instance scenes, over the mesh moved to world space (one-thread build; bytes are its node and leaf data); its ratios are of batch ns per ray, measured in the same rounds.\n"
     )
 }
 
-/// Latency against instanced triangles, log–log, one line per method.
+/// Latency against instanced triangles on the ladder, log–log, one line
+/// per method.
 fn draw_chart(rows: &[Row], path: &Path) -> Result<(), String> {
     use plotters::prelude::*;
     let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
@@ -633,7 +686,9 @@ fn draw_chart(rows: &[Row], path: &Path) -> Result<(), String> {
         .map(|name| {
             let mut points: Vec<(f64, f64)> = rows
                 .iter()
-                .filter(|r| r.method == *name && r.rays == RaySet::Aimed.name())
+                .filter(|r| {
+                    r.method == *name && r.scene == "ladder" && r.rays == RaySet::Aimed.name()
+                })
                 .map(|r| ((r.instances * r.triangles) as f64, r.median_ns))
                 .collect();
             points.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -648,4 +703,50 @@ fn draw_chart(rows: &[Row], path: &Path) -> Result<(), String> {
     };
     log_log(&root, &labels, &series).map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    /// A shared model's rows: every fast method on every ray set, the
+    /// brute-force ones on aimed rays only, all under the model's name with
+    /// its one instance and triangle count, the aimed rays all hitting (a
+    /// convex mesh seen from outside), and the ratio table naming it.
+    #[test]
+    fn a_model_scene_gives_a_row_per_method_and_ray_set() {
+        let mesh = crate::meshes::icosphere(2, 1.0, Vec3::new(5.0, 0.0, -1.0));
+        let triangles = mesh.triangles().len();
+        let w = model_scene(mesh, raypick::BvhPreset::default());
+        let mut report = BenchReport::default();
+        let mut seen = 0;
+        measure_scene(&w, "sphere", 40, 5, &mut report, &mut |_| seen += 1);
+        assert_eq!(seen, report.rows.len());
+        let fast = methods(&w).iter().filter(|m| !m.brute_force).count();
+        assert_eq!(report.rows.len(), 3 * fast + 2);
+        for r in &report.rows {
+            assert_eq!(
+                (r.scene, r.instances, r.triangles),
+                ("sphere", 1, triangles)
+            );
+            let brute = r.method.starts_with("view-");
+            assert_eq!(r.batch_ns.is_nan(), brute, "{r:?}");
+            assert!(!brute || r.rays == "aimed", "{r:?}");
+            assert!(r.median_ns.is_finite() && r.build_ms >= 0.0, "{r:?}");
+            if r.rays == "aimed" {
+                assert_eq!(r.hit_fraction, 1.0, "{r:?}");
+            }
+        }
+        for set in RaySet::ALL {
+            assert!(report
+                .rows
+                .iter()
+                .any(|r| r.rays == set.name() && r.method == "raypick-bare"));
+        }
+        assert_eq!(report.throughput.len(), 1);
+        assert_eq!(report.throughput[0].scene, "sphere");
+        let table = report.table();
+        assert!(table.contains("| sphere | 1 |"), "{table}");
+    }
 }

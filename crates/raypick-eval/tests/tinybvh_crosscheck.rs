@@ -10,11 +10,11 @@
 #![cfg(feature = "tinybvh")]
 
 use glam::{Affine3A, Vec3};
-use raypick::{Camera, Model, Projection, Ray, RayCastSettings, RayHit, Scene};
+use raypick::{Model, Ray, RayCastSettings, RayHit, Scene};
 use raypick_eval::meshes::icosphere;
 use raypick_eval::oracle::{agrees, slack, WorldTriangles};
 use raypick_eval::tinybvh::{TinyBvhError, TinyBvhLayout, TinyBvhScene};
-use raypick_eval::workload::{grid_scene, RaySet, Workload};
+use raypick_eval::workload::{framed, grid_scene, RaySet, Workload};
 
 /// The layouts this CPU runs: both on any x86_64 CPU with AVX2 and FMA, so
 /// the fallback is checked too.
@@ -165,22 +165,6 @@ fn tinybvh_agrees_with_raypick_on_the_single_model_ladder_rungs() {
     }
 }
 
-/// A workload over a loaded scene, with a camera looking at its bounds
-/// from the front and above, as the ray sets need.
-fn workload_of(scene: Scene) -> Workload {
-    let b = scene.world_bounds();
-    let (center, size) = (b.center(), (b.max - b.min).max_element());
-    let eye = center + Vec3::new(0.3, 0.4, 1.0).normalize() * 2.0 * size;
-    let camera = Camera::look_at(eye, center, Vec3::Y, Projection::Perspective { fov_y: 0.8 })
-        .expect("a valid camera");
-    Workload {
-        scene,
-        camera,
-        model_build: Default::default(),
-        top_build: Default::default(),
-    }
-}
-
 /// The shared real meshes the independent comparison used (the UV teapot,
 /// the bunny, the 202k-triangle dragon); skipped with a notice where the
 /// folder is absent, failing under `RAYPICK_REQUIRE_MODELS=1`.
@@ -195,8 +179,7 @@ fn tinybvh_agrees_with_raypick_on_the_shared_real_models() {
             return;
         };
         let scene = loaded.scene;
-        scene.commit();
-        check_workload(&workload_of(scene), 2000, file);
+        check_workload(&framed(scene), 2000, file);
     }
 }
 
