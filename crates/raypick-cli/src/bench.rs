@@ -1,12 +1,14 @@
 //! `raypick bench`: the bench of [`raypick_eval::bench`] on the scene
 //! ladder and the shared real models, printed as a table (or JSON lines) and written to `--out-dir` as
-//! `bench.md` and `bench.svg`.
+//! `bench.md` and `bench.svg`; with `--presets`, the builder presets
+//! against pick time instead (`presets.md`, `presets.svg`).
 
 use std::io::Write;
 use std::path::PathBuf;
 
 use clap::Args;
 use raypick_eval::bench::{run as measure, BenchConfig};
+use raypick_eval::preset_bench::{run as measure_presets, PresetConfig};
 
 use crate::out_dir::{self, OutDir};
 use crate::report::{measured, write_table, RungProgress};
@@ -21,6 +23,11 @@ pub struct BenchArgs {
     /// models folder, one mesh each), always measured without --quick.
     #[arg(long)]
     models: bool,
+    /// Instead of the methods: every BVH builder preset's build time, bytes
+    /// and bare pick on a ladder rung and the shared models, with Embree's
+    /// and tinybvh's builds as reference points (presets.md, presets.svg).
+    #[arg(long, conflicts_with = "models")]
+    presets: bool,
     /// One JSON object per (rung, method) instead of the table.
     #[arg(long)]
     json: bool,
@@ -32,6 +39,9 @@ pub struct BenchArgs {
 /// Runs `bench`.
 pub fn run(args: &BenchArgs, out: &mut impl Write) -> Result<(), String> {
     let mut dir = OutDir::prepare(&args.out_dir)?;
+    if args.presets {
+        return presets(args, out, dir);
+    }
     let config = BenchConfig {
         quick: args.quick,
         models: args.models || !args.quick,
@@ -46,6 +56,25 @@ pub fn run(args: &BenchArgs, out: &mut impl Write) -> Result<(), String> {
     progress.finish();
     write_table(args.json, out, &report.table(), &mut dir, "bench.md")?;
     let chart = dir.path("bench.svg");
+    report.write_chart(&chart)?;
+    dir.wrote(chart);
+    dir.report(args.json, out)
+}
+
+/// Runs `bench --presets`.
+fn presets(args: &BenchArgs, out: &mut impl Write, mut dir: OutDir) -> Result<(), String> {
+    let config = PresetConfig::new(args.quick);
+    let scenes = 1 + raypick_eval::models::SHARED_MESHES.len();
+    let mut progress = RungProgress::new(scenes, "bench --presets");
+    let report = measured(args.json, out, |on_row| {
+        measure_presets(&config, |row| {
+            progress.row(1, row.triangles, &row.preset);
+            on_row(row);
+        })
+    })??;
+    progress.finish();
+    write_table(args.json, out, &report.table(), &mut dir, "presets.md")?;
+    let chart = dir.path("presets.svg");
     report.write_chart(&chart)?;
     dir.wrote(chart);
     dir.report(args.json, out)

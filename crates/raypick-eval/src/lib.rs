@@ -2,7 +2,8 @@
 //! the benchmark workloads, the accuracy and tangent-accuracy experiments and
 //! their surfaces, the view-space baseline (the seed's first method), Intel
 //! Embree as a reference (feature `embree`) and the cross-check against it,
-//! tinybvh as a second reference (feature `tinybvh`),
+//! tinybvh as a second reference (feature `tinybvh`), the builder presets
+//! against pick speed,
 //! the f64 brute-force oracle the tests compare with, and the bench tables
 //! and charts. It uses only raypick's public API.
 #![warn(missing_docs)]
@@ -21,6 +22,7 @@ pub mod line_oracle;
 pub mod meshes;
 pub mod models;
 pub mod oracle;
+pub mod preset_bench;
 pub mod rng;
 pub mod select_oracle;
 pub mod surfaces;
