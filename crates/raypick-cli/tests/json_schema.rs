@@ -11,6 +11,7 @@ use std::path::PathBuf;
 use raypick_eval::accuracy::{AccuracyRow, Method};
 use raypick_eval::bench::Row;
 use raypick_eval::idbuffer_bench::{Differences, IdBenchRow};
+use raypick_eval::preset_bench::PresetRow;
 use support::schema::Schema;
 use support::{raypick, stderr, stdout};
 
@@ -247,6 +248,21 @@ fn every_subcommand_prints_the_objects_of_the_page() {
         isa: "avx2",
     };
     check("bench-row", &serde_json::to_string(&bench).unwrap());
+    let preset = PresetRow {
+        scene: "ladder-1e5",
+        triangles: 102_080,
+        engine: "raypick",
+        preset: "VerySlow".into(),
+        rays: "incoherent",
+        hit_fraction: 0.04,
+        batch_ns: 38.5,
+        build_ms: 412.0,
+        bytes_per_triangle: f64::NAN,
+        parallel: false,
+        profile: "lto",
+        isa: "avx2",
+    };
+    check("preset-row", &serde_json::to_string(&preset).unwrap());
     let accuracy = AccuracyRow {
         method: Method::all()[0],
         distance: 1e4,
