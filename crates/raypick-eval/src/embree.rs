@@ -195,10 +195,22 @@ impl EmbreeScene {
         quality: EmbreeQuality,
         layout: EmbreeLayout,
     ) -> Result<Self, EmbreeError> {
+        Self::try_new_on_threads(scene, quality, layout, 0)
+    }
+
+    /// [`EmbreeScene::try_new_with`] with Embree's build on `threads`
+    /// threads (0: every hardware thread, Embree's default; 1 to compare
+    /// with a one-thread build).
+    pub fn try_new_on_threads(
+        scene: &Scene,
+        quality: EmbreeQuality,
+        layout: EmbreeLayout,
+        threads: u32,
+    ) -> Result<Self, EmbreeError> {
         std::thread::scope(|s| {
             std::thread::Builder::new()
                 .name("raypick-embree-build".into())
-                .spawn_scoped(s, || build(scene, quality, layout))
+                .spawn_scoped(s, || build(scene, quality, layout, threads))
                 .map_err(|_| EmbreeError::Thread)?
                 .join()
                 .map_err(|_| EmbreeError::Thread)?
@@ -340,13 +352,19 @@ fn new_scene(
     Ok(s)
 }
 
-/// Runs on the build thread: device, then the layout's geometry.
+/// Runs on the build thread: device (its build on `threads` threads, 0 for
+/// all), then the layout's geometry.
 fn build(
     scene: &Scene,
     quality: EmbreeQuality,
     layout: EmbreeLayout,
+    threads: u32,
 ) -> Result<EmbreeScene, EmbreeError> {
-    let device = Device::new().map_err(|e| rtc_error(e, "rtcNewDevice"))?;
+    let device = Device::with_config(embree3::Config {
+        threads,
+        ..embree3::Config::default()
+    })
+    .map_err(|e| rtc_error(e, "rtcNewDevice"))?;
     // The first error Embree reports asynchronously (from its own threads).
     let first_error = Arc::new(AtomicU32::new(0));
     {

@@ -190,16 +190,18 @@ fn measure_scene(
 }
 
 /// Embree's medium build, flat (one geometry, as a user picking one mesh
-/// builds it), and tinybvh's default build, with their features; none
+/// builds it), on as many threads as raypick's build ([`build_threads`]),
+/// and tinybvh's default build (one thread), with their features; none
 /// without.
 #[allow(unused_variables, unused_mut)]
 fn references(w: &Workload, triangles: usize) -> Vec<Picker<'_>> {
     let mut refs = Vec::new();
     #[cfg(feature = "embree")]
-    if let Ok(embree) = crate::embree::EmbreeScene::try_new_with(
+    if let Ok(embree) = crate::embree::EmbreeScene::try_new_on_threads(
         &w.scene,
         crate::embree::EmbreeQuality::Medium,
         crate::embree::EmbreeLayout::Flat,
+        build_threads(),
     ) {
         let b = embree.build_time();
         refs.push(Picker {
@@ -227,6 +229,17 @@ fn references(w: &Workload, triangles: usize) -> Vec<Picker<'_>> {
     refs
 }
 
+/// The threads Embree builds on: one, like raypick's build, unless
+/// raypick's `parallel` feature is on (then all, 0).
+#[cfg(feature = "embree")]
+fn build_threads() -> u32 {
+    if cfg!(feature = "parallel") {
+        0
+    } else {
+        1
+    }
+}
+
 /// What [`run`] measured.
 #[derive(Clone, Debug, Default)]
 pub struct PresetReport {
@@ -241,9 +254,9 @@ impl PresetReport {
     pub fn table(&self) -> String {
         let mut s = format!("{}\n\n", crate::bench::measured_build());
         s += &format!(
-            "raypick's builds {}; Embree's on its default threads (all cores). Pick: bare closest hit, batch ns per ray, median of the rounds.\n\n",
+            "raypick's and Embree's builds {}; tinybvh's on one thread. Pick: bare closest hit, batch ns per ray, median of the rounds.\n\n",
             if cfg!(feature = "parallel") {
-                "with the `parallel` feature (obvhs's parallel build)"
+                "on every core (raypick's `parallel` feature: obvhs's parallel build)"
             } else {
                 "on one thread"
             }
