@@ -186,3 +186,30 @@ fn a_scene_that_cannot_be_read_is_named() {
         &["/etc/hostname: "],
     );
 }
+
+#[test]
+fn bench_models_required_but_absent_is_an_error_before_any_measurement() {
+    let dir = std::env::temp_dir().join(format!("raypick-no-models-{}", std::process::id()));
+    for args in [
+        ["bench", "--quick", "--models"],
+        ["bench", "--quick", "--presets"],
+    ] {
+        let start = Instant::now();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_raypick"))
+            .args(args)
+            .arg("--out-dir")
+            .arg(&dir)
+            .env("RAYPICK_MODELS", dir.join("absent"))
+            .env("RAYPICK_REQUIRE_MODELS", "1")
+            .output()
+            .expect("runs");
+        one_line_error(
+            &out,
+            1,
+            &["absent", "not found", "RAYPICK_REQUIRE_MODELS=1"],
+        );
+        // Before the ladder (which takes minutes in a debug build).
+        assert!(start.elapsed() < Duration::from_secs(20), "{args:?}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -401,16 +401,21 @@ pub fn run(config: &BenchConfig, mut on_row: impl FnMut(&Row)) -> Result<BenchRe
     } else {
         (3000, 500)
     };
+    // Loaded first, so that a missing or broken models folder is reported
+    // before minutes of the ladder.
+    let models = if config.models {
+        shared_meshes()?
+    } else {
+        Vec::new()
+    };
     let mut report = BenchReport::default();
     for &(instances, triangles) in config.ladder() {
         let w = grid_scene(instances, triangles, 1);
         measure_scene(&w, "ladder", picks, warmup, &mut report, &mut on_row);
     }
-    if config.models {
-        for (name, mesh) in shared_meshes()? {
-            let w = model_scene(mesh, raypick::BvhPreset::default());
-            measure_scene(&w, name, MODEL_PICKS, 500, &mut report, &mut on_row);
-        }
+    for (name, mesh) in models {
+        let w = model_scene(mesh, raypick::BvhPreset::default());
+        measure_scene(&w, name, MODEL_PICKS, 500, &mut report, &mut on_row);
     }
     Ok(report)
 }
