@@ -1,7 +1,8 @@
 //! `raypick bench`: the bench of [`raypick_eval::bench`] on the scene
-//! ladder and the shared real models, printed as a table (or JSON lines) and written to `--out-dir` as
-//! `bench.md` and `bench.svg`; with `--presets`, the builder presets
-//! against pick time instead (`presets.md`, `presets.svg`).
+//! ladder and the shared real models, printed as a table (or JSON lines)
+//! and written to `--out-dir` as `bench.md` and `bench.svg`; with
+//! `--presets`, the builder presets against pick time instead
+//! (`presets.md`, `presets.svg`).
 
 use std::io::Write;
 use std::path::PathBuf;

@@ -170,11 +170,7 @@ fn tinybvh_agrees_with_raypick_on_the_single_model_ladder_rungs() {
 /// folder is absent, failing under `RAYPICK_REQUIRE_MODELS=1`.
 #[test]
 fn tinybvh_agrees_with_raypick_on_the_shared_real_models() {
-    for file in [
-        "obj/teapot_uv/teapot.obj",
-        "obj/stanford_bunny/stanford-bunny.obj",
-        "obj/stanford_dragon/dragon_vrip_res2.obj",
-    ] {
+    for (_, file) in raypick_eval::models::SHARED_MESHES {
         let Some(loaded) = raypick_eval::models::load_model(file) else {
             return;
         };
