@@ -51,6 +51,15 @@ pub struct LinePickWant {
 /// camera plane) to `p`, beyond view depth `near` and short of `p` by 1e-4
 /// of the segment's length. Every triangle tested, in f64.
 pub fn seen_f64(scene: &Scene, image: &Image, p: DVec3) -> bool {
+    seen_f64_grown(scene, image, p, 0.0)
+}
+
+/// [`seen_f64`] with every triangle grown by `grow` in barycentric units
+/// (and the segment's end moved by `grow` of its length): `grow > 0` hides
+/// what passes within that margin of an occluder, `grow < 0` shows it. A
+/// feature whose verdict differs between the two lies within rounding of
+/// an occluder's edge or surface, where an f32 query may decide either way.
+pub fn seen_f64_grown(scene: &Scene, image: &Image, p: DVec3, grow: f64) -> bool {
     let pose = image.camera.world_from_view();
     let forward = -pose.matrix3.z_axis;
     let origin = match image.camera.projection() {
@@ -75,7 +84,7 @@ pub fn seen_f64(scene: &Scene, image: &Image, p: DVec3) -> bool {
         let r = s.cross(e1);
         let v = d.dot(r) / det;
         let t = e2.dot(r) / det;
-        if u < 0.0 || v < 0.0 || u + v > 1.0 || t >= 1.0 - 1e-4 || t <= 0.0 {
+        if u < -grow || v < -grow || u + v > 1.0 + grow || t >= 1.0 - 1e-4 + grow || t <= 0.0 {
             return;
         }
         let depth = -image.view(origin + d * t).z;
@@ -108,6 +117,19 @@ pub fn pick_lines(
     radius: f64,
     through: bool,
 ) -> Option<LinePickWant> {
+    line_candidates(scene, image, cursor, radius)
+        .into_iter()
+        .find(|w| through || seen_f64(scene, image, w.point))
+}
+
+/// Every segment and point within `radius` pixels of `cursor`, seen or
+/// not, in [`pick_lines`]'s order.
+pub fn line_candidates(
+    scene: &Scene,
+    image: &Image,
+    cursor: DVec2,
+    radius: f64,
+) -> Vec<LinePickWant> {
     let ray =
         image
             .camera
@@ -176,8 +198,7 @@ pub fn pick_lines(
             .then(a.depth.total_cmp(&b.depth))
             .then(key(a).cmp(&key(b)))
     });
-    all.into_iter()
-        .find(|w| through || seen_f64(scene, image, w.point))
+    all
 }
 
 /// Calls `f` with every (instance, projected part) of the scene's

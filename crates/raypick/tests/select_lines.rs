@@ -17,7 +17,7 @@ use glam::{Affine3A, DVec2, Vec3};
 use proptest::prelude::*;
 use raypick::select::{LinePick, Occlusion, PrimitiveHit, SnapSettings};
 use raypick::{Camera, Mesh, Model, Projection, RayCastSettings, Scene, SelectSettings};
-use raypick_eval::line_oracle::{self, LineWant};
+use raypick_eval::line_oracle::{self, LinePickWant, LineWant};
 use raypick_eval::rng::Rng;
 use raypick_eval::select_oracle::Image;
 use select_support::random_camera;
@@ -25,6 +25,11 @@ use select_support::random_camera;
 const W: u32 = 64;
 const H: u32 = 48;
 const NEAR: f64 = 0.05;
+/// How far (barycentric units, and a fraction of the occlusion segment) a
+/// feature may lie from an occluder's edge or surface and still be decided
+/// either way: the library's occlusion ray is f32, through the feature's
+/// projection.
+const OCCLUDER_ROUNDING: f64 = 1e-4;
 
 fn settings(radius: f64, through: bool) -> SnapSettings<'static> {
     SnapSettings::default()
@@ -84,8 +89,33 @@ fn case(seed: u64, camera_kind: usize, through: bool) -> Result<Option<Found>, T
         (LineWant::Line(i, _), LineWant::Line(j, _)) => i == j,
         (a, b) => a == b,
     };
+    let agrees = |w: &LinePickWant| {
+        got.as_ref()
+            .is_some_and(|g| key(g).0 == w.instance && same(key(g).1, w.what))
+    };
+    // Features within rounding of an occluder's edge or surface (the
+    // library's f32 occlusion ray may see each either way): the answer is
+    // right if every candidate before it is hidden with occluders grown by
+    // that margin and it is seen with them shrunk.
+    let within_rounding = || {
+        let candidates = line_oracle::line_candidates(&scene, &image, cursor, radius);
+        let at = candidates
+            .iter()
+            .position(agrees)
+            .unwrap_or(candidates.len());
+        let hidden = |w: &LinePickWant| {
+            !line_oracle::seen_f64_grown(&scene, &image, w.point, OCCLUDER_ROUNDING)
+        };
+        !through
+            && candidates[..at].iter().all(hidden)
+            && candidates.get(at).is_none_or(|w| {
+                line_oracle::seen_f64_grown(&scene, &image, w.point, -OCCLUDER_ROUNDING)
+            })
+            && (at < candidates.len() || got.is_none())
+    };
     match (&got, &want) {
         (None, None) => {}
+        _ if want.as_ref().is_none_or(|w| !agrees(w)) && within_rounding() => {}
         (Some(g), Some(w)) if !(key(g).0 == w.instance && same(key(g).1, w.what)) => {
             // A tie that rounding decides (segments meeting at a shared end
             // nearest the cursor, equal depths): equal distances.
