@@ -15,8 +15,7 @@ use crate::rng::Rng;
 use std::collections::BTreeSet;
 
 use crate::select_oracle::{
-    self, closest_on_segment, for_each_world_triangle, in_poly, inside, overlap, random_scene,
-    Image,
+    self, closest_on_segment, for_each_world_triangle, in_poly, overlap, random_scene, Image,
 };
 
 /// What the oracle found: a segment (with its parameter) or a point.
@@ -287,17 +286,7 @@ pub fn touching(scene: &Scene, image: &Image, region: &[DVec2]) -> BTreeSet<u32>
 /// something in front of the near plane, all of whose triangles', segments'
 /// and points' parts in front project inside the region.
 pub fn enclosed(scene: &Scene, image: &Image, region: &[DVec2]) -> BTreeSet<u32> {
-    let mut seen = BTreeSet::new();
-    let mut escaped = BTreeSet::new();
-    for_each_world_triangle(scene, |id, _, tri| {
-        let p = image.projected(tri);
-        if !p.is_empty() {
-            seen.insert(id.0);
-            if !inside(region, &p) {
-                escaped.insert(id.0);
-            }
-        }
-    });
+    let (mut seen, mut escaped) = select_oracle::enclosed_parts(scene, image, region);
     for_each_projected_wire(scene, image, |id, p| {
         seen.insert(id.0);
         let held = match *p {

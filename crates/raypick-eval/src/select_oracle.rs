@@ -220,6 +220,18 @@ pub fn touching(scene: &Scene, image: &Image, region: &[DVec2]) -> BTreeSet<u32>
 /// `Enclosed`: the instances with some triangle in front of the near plane
 /// and every such triangle's clipped projection inside the region.
 pub fn enclosed(scene: &Scene, image: &Image, region: &[DVec2]) -> BTreeSet<u32> {
+    let (seen, escaped) = enclosed_parts(scene, image, region);
+    seen.difference(&escaped).copied().collect()
+}
+
+/// [`enclosed`]'s two sets: the instances with some triangle in front of
+/// the near plane, and those with such a triangle whose clipped projection
+/// leaves the region.
+pub fn enclosed_parts(
+    scene: &Scene,
+    image: &Image,
+    region: &[DVec2],
+) -> (BTreeSet<u32>, BTreeSet<u32>) {
     let mut seen = BTreeSet::new();
     let mut escaped = BTreeSet::new();
     for_each_world_triangle(scene, |id, _, tri| {
@@ -232,7 +244,7 @@ pub fn enclosed(scene: &Scene, image: &Image, region: &[DVec2]) -> BTreeSet<u32>
             escaped.insert(id.0);
         }
     });
-    seen.difference(&escaped).copied().collect()
+    (seen, escaped)
 }
 
 /// `Visible`: one ray per pixel centre of the image inside the region

@@ -26,7 +26,7 @@ use raypick::{Camera, InstanceId, Mesh, Model, Projection, Scene};
 use raypick_eval::line_oracle;
 use raypick_eval::rng::Rng;
 use raypick_eval::select_oracle::{self, random_region, Image};
-use select_support::random_camera;
+use select_support::{look, random_camera, wires};
 
 const W: u32 = 64;
 const H: u32 = 48;
@@ -279,19 +279,6 @@ fn the_random_snap_cases_find_segment_ends_segments_and_points() {
         ends >= 15 && segments >= 15 && points >= 10 && hidden >= 3,
         "{ends} segment ends, {segments} segments, {points} points, {hidden} hidden"
     );
-}
-
-fn look(eye: Vec3, projection: Projection) -> Camera {
-    Camera::look_at(eye, Vec3::ZERO, Vec3::Y, projection).unwrap()
-}
-
-/// A scene of one instance of a mesh of segments and points.
-fn wires(positions: Vec<Vec3>, lines: Vec<[u32; 2]>, points: Vec<u32>) -> Scene {
-    let mut scene = Scene::new();
-    let mesh = Mesh::from_primitives(positions, Vec::new(), lines, points).unwrap();
-    let m = scene.add_model(Model::new(mesh));
-    scene.add_instance(m, Affine3A::IDENTITY).unwrap();
-    scene
 }
 
 /// Orthographic, 4 units over 480 px (120 px per unit) from (0, 0, 5):

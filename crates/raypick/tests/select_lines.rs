@@ -16,11 +16,11 @@ mod select_support;
 use glam::{Affine3A, DVec2, Vec3};
 use proptest::prelude::*;
 use raypick::select::{LinePick, Occlusion, PrimitiveHit, SnapSettings};
-use raypick::{Camera, Mesh, Model, Projection, RayCastSettings, Scene, SelectSettings};
+use raypick::{Mesh, Model, Projection, RayCastSettings, Scene, SelectSettings};
 use raypick_eval::line_oracle::{self, LinePickWant, LineWant};
 use raypick_eval::rng::Rng;
 use raypick_eval::select_oracle::Image;
-use select_support::random_camera;
+use select_support::{look, random_camera, wires};
 
 const W: u32 = 64;
 const H: u32 = 48;
@@ -186,18 +186,6 @@ fn the_random_cases_find_lines_points_and_near_plane_crossings_and_occlusion_mat
         lines >= 60 && clipped >= 3 && points >= 20 && hidden >= 6,
         "{lines} lines ({clipped} crossing the near plane), {points} points, {hidden} hidden"
     );
-}
-
-fn look(eye: Vec3, projection: Projection) -> Camera {
-    Camera::look_at(eye, Vec3::ZERO, Vec3::Y, projection).unwrap()
-}
-
-fn wires(positions: Vec<Vec3>, lines: Vec<[u32; 2]>, points: Vec<u32>) -> Scene {
-    let mut scene = Scene::new();
-    let mesh = Mesh::from_primitives(positions, Vec::new(), lines, points).unwrap();
-    let m = scene.add_model(Model::new(mesh));
-    scene.add_instance(m, Affine3A::IDENTITY).unwrap();
-    scene
 }
 
 #[test]

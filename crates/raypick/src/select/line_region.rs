@@ -79,28 +79,18 @@ pub(super) fn wires_enclosed(
     let model = &view.scene.models[inst.instance.model.0 as usize];
     let seen = Cell::new(false);
     let escaped = model
-        .for_each_wire_where(
-            |b| {
-                if view.box_inside(inst, b, holds_rect) {
-                    seen.set(true);
-                    false
-                } else {
-                    true
-                }
-            },
-            |wire| {
-                let (p, n) = project_wire(view, inst, wire);
-                if n == 0 {
-                    return ControlFlow::Continue(());
-                }
-                seen.set(true);
-                if region.holds(&p[..n]) {
-                    ControlFlow::Continue(())
-                } else {
-                    ControlFlow::Break(())
-                }
-            },
-        )
+        .for_each_wire_where(view.opens_unless_inside(inst, holds_rect, &seen), |wire| {
+            let (p, n) = project_wire(view, inst, wire);
+            if n == 0 {
+                return ControlFlow::Continue(());
+            }
+            seen.set(true);
+            if region.holds(&p[..n]) {
+                ControlFlow::Continue(())
+            } else {
+                ControlFlow::Break(())
+            }
+        })
         .is_break();
     (seen.get(), escaped)
 }

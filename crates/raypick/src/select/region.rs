@@ -469,19 +469,11 @@ fn triangles_enclosed(
     region: &Region,
     holds_rect: &dyn Fn(DVec2, DVec2) -> bool,
 ) -> (bool, bool) {
-    // Boxes wholly inside hold only triangles inside, all in front.
     let seen = Cell::new(false);
     let mut escaped = false;
     let _ = view.for_each_triangle(
         inst,
-        |b| {
-            if view.box_inside(inst, b, holds_rect) {
-                seen.set(true);
-                false
-            } else {
-                true
-            }
-        },
+        view.opens_unless_inside(inst, holds_rect, &seen),
         |t| {
             let corners = view.triangle(inst, t).map(|p| inst.rows().local_corner(p));
             let (poly, n) = clip_project(corners, view.near);

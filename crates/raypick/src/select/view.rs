@@ -3,7 +3,7 @@
 //! top-level boxes and instance spheres and in each instance's model space
 //! for its BVH boxes, and the exact clip-and-project of one triangle.
 
-use std::cell::OnceCell;
+use std::cell::{Cell, OnceCell};
 use std::ops::ControlFlow;
 
 use glam::{DVec2, DVec3, DVec4, Vec3, Vec3A};
@@ -235,6 +235,22 @@ impl<'a> View<'a> {
         inside: impl Fn(DVec2, DVec2) -> bool,
     ) -> bool {
         self.rows_box_inside(inst.rows(), b, inside)
+    }
+
+    /// The box test of an `Enclosed` walk over `inst`: a box that
+    /// [`View::box_inside`] proves inside holds only parts inside, all in
+    /// front of the near plane, so it sets `seen` and is not opened.
+    pub fn opens_unless_inside<'w>(
+        &'w self,
+        inst: &'w InstanceView,
+        inside: &'w dyn Fn(DVec2, DVec2) -> bool,
+        seen: &'w Cell<bool>,
+    ) -> impl FnMut(&Aabb) -> bool + 'w {
+        move |b| {
+            let proven = self.box_inside(inst, b, inside);
+            seen.set(seen.get() || proven);
+            !proven
+        }
     }
 
     /// [`View::box_inside`] for a box in the space of `rows`.

@@ -1,10 +1,12 @@
-//! The selection tests' random cameras (the oracles are
-//! `raypick_eval::select_oracle`): perspective, orthographic and a
-//! hand-written OpenGL matrix (tests/support/projections.rs).
+//! The selection tests' cameras and scenes (the oracles are
+//! `raypick_eval::select_oracle` and `line_oracle`): random perspective,
+//! orthographic and hand-written OpenGL cameras
+//! (tests/support/projections.rs), a camera looking at the origin, a scene
+//! of one mesh of segments and points.
 #![allow(dead_code)]
 
-use glam::Vec3;
-use raypick::{Camera, Projection};
+use glam::{Affine3A, Vec3};
+use raypick::{Camera, Mesh, Model, Projection, Scene};
 use raypick_eval::rng::Rng;
 
 /// A camera looking at the origin from a random direction at `distance`,
@@ -36,4 +38,19 @@ pub fn random_camera(rng: &mut Rng, distance: f32, kind: usize) -> Camera {
         }
     }
     .unwrap()
+}
+
+/// A camera at `eye` looking at the origin, `+y` up.
+pub fn look(eye: Vec3, projection: Projection) -> Camera {
+    Camera::look_at(eye, Vec3::ZERO, Vec3::Y, projection).unwrap()
+}
+
+/// A scene of one instance (identity transform) of a mesh of segments and
+/// points.
+pub fn wires(positions: Vec<Vec3>, lines: Vec<[u32; 2]>, points: Vec<u32>) -> Scene {
+    let mut scene = Scene::new();
+    let mesh = Mesh::from_primitives(positions, Vec::new(), lines, points).unwrap();
+    let m = scene.add_model(Model::new(mesh));
+    scene.add_instance(m, Affine3A::IDENTITY).unwrap();
+    scene
 }
