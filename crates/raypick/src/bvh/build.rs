@@ -25,11 +25,12 @@ pub enum BvhPreset {
     Fastest,
     /// obvhs `very_fast_build`.
     VeryFast,
-    /// obvhs `fast_build`.
-    Fast,
-    /// obvhs `medium_build`: the default, the best pick time per build
-    /// time on the bench ladder (docs/benchmarks.md).
+    /// obvhs `fast_build`: the default. It picks as fast as `Medium` on the
+    /// bench ladder and the real models and builds in about three quarters
+    /// of its time (docs/benchmarks.md, "Builder presets").
     #[default]
+    Fast,
+    /// obvhs `medium_build`.
     Medium,
     /// obvhs `slow_build` (spatial pre-splits).
     Slow,
