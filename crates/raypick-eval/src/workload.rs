@@ -64,16 +64,7 @@ pub fn grid_scene(instances: usize, triangles: usize, seed: u64) -> Workload {
     let extent = side as f32 * 4.0;
     let center = Vec3::new(extent * 0.5 - 2.0, 0.0, extent * 0.5 - 2.0);
     let eye = center + Vec3::new(0.0, extent * 0.8 + 3.0, extent * 0.9 + 6.0);
-    let camera = Camera::look_at(eye, center, Vec3::Y, Projection::Perspective { fov_y: 0.8 })
-        .expect("the framing camera is valid");
-    let start = Instant::now();
-    scene.commit();
-    Workload {
-        scene,
-        camera,
-        model_build,
-        top_build: start.elapsed(),
-    }
+    committed(scene, eye, center, model_build)
 }
 
 /// A workload over `scene` (committed here, the commit timed as the top
@@ -84,6 +75,12 @@ pub fn framed(scene: Scene) -> Workload {
     let b = scene.world_bounds();
     let (center, size) = (b.center(), (b.max - b.min).max_element());
     let eye = center + Vec3::new(0.3, 0.4, 1.0).normalize() * 2.0 * size.max(1e-3);
+    committed(scene, eye, center, Duration::ZERO)
+}
+
+/// `scene` committed (timed as the top level's build) with a perspective
+/// camera at `eye` looking at `center`.
+fn committed(scene: Scene, eye: Vec3, center: Vec3, model_build: Duration) -> Workload {
     let camera = Camera::look_at(eye, center, Vec3::Y, Projection::Perspective { fov_y: 0.8 })
         .expect("the framing camera is valid");
     let start = Instant::now();
@@ -91,7 +88,7 @@ pub fn framed(scene: Scene) -> Workload {
     Workload {
         scene,
         camera,
-        model_build: Duration::ZERO,
+        model_build,
         top_build: start.elapsed(),
     }
 }

@@ -26,7 +26,7 @@ use raypick::{Camera, InstanceId, Mesh, Model, Projection, Scene};
 use raypick_eval::line_oracle;
 use raypick_eval::rng::Rng;
 use raypick_eval::select_oracle::{self, random_region, Image};
-use select_support::{look, random_camera, wires};
+use select_support::{check_snap, look, random_camera, segment_through_the_eye, wires};
 
 const W: u32 = 64;
 const H: u32 = 48;
@@ -168,7 +168,8 @@ fn the_random_region_cases_select_lines_and_lines_change_enclosed() {
     );
 }
 
-/// One random snap case: what the oracle found (its primitive), if anything.
+/// One random snap case on a random scene of segments, points and
+/// triangles: what the oracle found (its primitive), if anything.
 fn snap_case(
     seed: u64,
     camera_kind: usize,
@@ -179,75 +180,15 @@ fn snap_case(
     let n = 1 + rng.below(4);
     let wires = 2 + rng.below(6);
     let scene = line_oracle::random_line_scene(&mut rng, n, wires, 3.0);
-    let distance = if rng.f32() < 0.3 {
-        rng.range(0.3, 1.5)
-    } else {
-        rng.range(4.0, 10.0)
-    };
-    let camera = random_camera(&mut rng, distance, camera_kind);
-    let cursor = DVec2::new(
-        rng.range(0.0, W as f32) as f64,
-        rng.range(0.0, H as f32) as f64,
-    );
-    let radius = rng.range(0.5, 12.0) as f64;
-    let to = if edge { Snap::Edge } else { Snap::Vertex };
-    let image = Image {
-        camera: &camera,
-        width: W,
-        height: H,
-        near: NEAR,
-    };
-    let want = select_oracle::snap(&scene, &image, cursor, radius, to, through);
-    let settings = SnapSettings::default()
-        .with_to(to)
-        .with_radius(radius as f32)
-        .with_occlusion(if through {
-            Occlusion::Through
-        } else {
-            Occlusion::Visible
-        })
-        .with_select(SelectSettings::default().with_near(NEAR as f32));
-    let got = scene.snap(&camera, cursor.x as f32, cursor.y as f32, W, H, &settings);
-    let key = |i, f, p| (i, f, p);
-    match (&got, &want) {
-        (None, None) => {}
-        (Some(g), Some(w))
-            if key(g.instance, g.feature, g.primitive)
-                != key(w.instance, w.feature, w.primitive) =>
-        {
-            // A tie that rounding decides: equal distances.
-            prop_assert!(
-                (g.pixel_distance as f64 - w.distance).abs() < 1e-6 * (1.0 + w.distance),
-                "seed {}: {:?} vs {:?}",
-                seed,
-                g,
-                (w.instance, w.feature, w.primitive, w.distance)
-            );
-        }
-        (Some(g), Some(w)) => {
-            prop_assert!(
-                (g.pixel_distance as f64 - w.distance).abs() < 1e-4,
-                "seed {}: {:?} vs {}",
-                seed,
-                g,
-                w.distance
-            );
-            prop_assert!(
-                g.point.as_dvec3().distance(w.point) < 1e-4 * (1.0 + w.point.length()),
-                "seed {}: {:?} vs {}",
-                seed,
-                g,
-                w.point
-            );
-        }
-        _ => prop_assert!(
-            false,
-            "seed {}: {:?} vs {:?}",
-            seed,
-            got,
-            want.map(|w| (w.instance, w.feature, w.primitive))
-        ),
-    }
+    let want = check_snap(
+        &mut rng,
+        &scene,
+        seed,
+        camera_kind,
+        edge,
+        through,
+        (W, H, NEAR),
+    )?;
     Ok(want.map(|w| w.primitive))
 }
 
@@ -404,15 +345,7 @@ fn a_segment_through_the_eye_selects_by_its_part_in_front() {
     // it, and a marquee holding all of its part in front (a tall one, far
     // below the image) encloses it although its end behind the eye projects
     // nowhere.
-    let scene = wires(
-        vec![Vec3::new(0.0, -1.0, 10.0), Vec3::new(0.0, 1.0, -5.0)],
-        vec![[0, 1]],
-        vec![],
-    );
-    let camera = look(
-        Vec3::new(0.0, 0.0, 5.0),
-        Projection::Perspective { fov_y: 0.8 },
-    );
+    let (scene, camera) = segment_through_the_eye();
     let near = 0.1;
     let s = SelectSettings::default().with_near(near);
     let image = Image {

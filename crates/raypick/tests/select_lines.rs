@@ -20,7 +20,7 @@ use raypick::{Mesh, Model, Projection, RayCastSettings, Scene, SelectSettings};
 use raypick_eval::line_oracle::{self, LinePickWant, LineWant};
 use raypick_eval::rng::Rng;
 use raypick_eval::select_oracle::Image;
-use select_support::{look, random_camera, wires};
+use select_support::{look, random_camera, segment_through_the_eye, wires};
 
 const W: u32 = 64;
 const H: u32 = 48;
@@ -222,18 +222,10 @@ fn a_segment_across_the_view_is_hit_at_its_point_nearest_the_cursor_ray() {
 
 #[test]
 fn a_segment_through_the_eye_is_picked_by_its_part_in_front() {
-    // From (0, 0, 10) behind the eye at z = 5 to (0, 1, −5) in front: the
+    // From (0, −1, 10) behind the eye at z = 5 to (0, 1, −5) in front: the
     // part beyond the near plane projects from far below the centre up to
     // the image of (0, 1, −5). The point is on the visible part (z < 5).
-    let scene = wires(
-        vec![Vec3::new(0.0, -1.0, 10.0), Vec3::new(0.0, 1.0, -5.0)],
-        vec![[0, 1]],
-        vec![],
-    );
-    let camera = look(
-        Vec3::new(0.0, 0.0, 5.0),
-        Projection::Perspective { fov_y: 0.8 },
-    );
+    let (scene, camera) = segment_through_the_eye();
     let image = Image {
         camera: &camera,
         width: 640,

@@ -10,13 +10,13 @@
 mod projections;
 mod select_support;
 
-use glam::{DVec2, Vec3};
+use glam::Vec3;
 use proptest::prelude::*;
 use raypick::select::{Feature, Occlusion, Snap, SnapSettings};
 use raypick::{Projection, Scene};
 use raypick_eval::rng::Rng;
-use raypick_eval::select_oracle::{self, random_scene, Image};
-use select_support::random_camera;
+use raypick_eval::select_oracle::random_scene;
+use select_support::check_snap;
 
 const W: u32 = 64;
 const H: u32 = 48;
@@ -26,72 +26,15 @@ fn case(seed: u64, camera_kind: usize, edge: bool, through: bool) -> Result<bool
     let mut rng = Rng::new(seed);
     let n = 3 + rng.below(6);
     let scene = random_scene(&mut rng, n, 3.0);
-    let distance = if rng.f32() < 0.3 {
-        rng.range(0.3, 1.5)
-    } else {
-        rng.range(4.0, 10.0)
-    };
-    let camera = random_camera(&mut rng, distance, camera_kind);
-    let cursor = DVec2::new(
-        rng.range(0.0, W as f32) as f64,
-        rng.range(0.0, H as f32) as f64,
-    );
-    let radius = rng.range(0.5, 12.0) as f64;
-    let to = if edge { Snap::Edge } else { Snap::Vertex };
-    let image = Image {
-        camera: &camera,
-        width: W,
-        height: H,
-        near: NEAR,
-    };
-    let want = select_oracle::snap(&scene, &image, cursor, radius, to, through);
-    let settings = SnapSettings::default()
-        .with_to(to)
-        .with_radius(radius as f32)
-        .with_occlusion(if through {
-            Occlusion::Through
-        } else {
-            Occlusion::Visible
-        })
-        .with_select(raypick::SelectSettings::default().with_near(NEAR as f32));
-    let got = scene.snap(&camera, cursor.x as f32, cursor.y as f32, W, H, &settings);
-    match (&got, &want) {
-        (None, None) => {}
-        (Some(g), Some(w)) if (g.instance, g.feature) != (w.instance, w.feature) => {
-            // A tie that rounding decides: two edges through the vertex
-            // nearest the cursor are equally near in exact arithmetic.
-            prop_assert!(
-                (g.pixel_distance as f64 - w.distance).abs() < 1e-6 * (1.0 + w.distance),
-                "seed {}: {:?} vs {:?}",
-                seed,
-                (g.instance, g.feature, g.pixel_distance),
-                (w.instance, w.feature, w.distance)
-            );
-        }
-        (Some(g), Some(w)) => {
-            prop_assert!(
-                (g.pixel_distance as f64 - w.distance).abs() < 1e-4,
-                "seed {}: {} vs {}",
-                seed,
-                g.pixel_distance,
-                w.distance
-            );
-            prop_assert!(
-                g.point.as_dvec3().distance(w.point) < 1e-4 * (1.0 + w.point.length()),
-                "seed {}: {} vs {}",
-                seed,
-                g.point,
-                w.point
-            );
-        }
-        _ => prop_assert!(
-            false,
-            "seed {}: {:?} vs {:?}",
-            seed,
-            got,
-            want.map(|w| (w.instance, w.feature))
-        ),
-    }
+    let want = check_snap(
+        &mut rng,
+        &scene,
+        seed,
+        camera_kind,
+        edge,
+        through,
+        (W, H, NEAR),
+    )?;
     Ok(want.is_some())
 }
 
