@@ -63,20 +63,14 @@ impl Scene {
             |_| {},
             |first, count, t_max| {
                 for &index in top.members(first, count) {
-                    let Some(inst) = &self.instances[index as usize] else {
+                    let Some(inst) =
+                        self.culled(index, origin, direction, &settings.scope, 0.0, *t_max)
+                    else {
                         continue;
                     };
-                    if !settings.scope.accepts(InstanceId(index), inst.mask)
-                        || !inst
-                            .world_sphere
-                            .intersects_ray(origin, direction, 0.0, *t_max)
-                    {
-                        continue;
-                    }
                     let rows = screen.rows_for(inst);
-                    let inverse = inst.local_from_world.matrix3;
-                    let local_origin = inverse * (origin - inst.world_from_local.translation);
-                    let local_ray = BoxRay::new(local_origin, inverse * direction);
+                    let (local_origin, local_direction) = inst.local_ray(origin, direction);
+                    let local_ray = BoxRay::new(local_origin, local_direction);
                     let model = &self.models[inst.model.0 as usize];
                     let mesh = model.mesh();
                     let world_from_local = inst.world_from_local;

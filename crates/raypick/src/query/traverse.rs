@@ -6,7 +6,7 @@ use std::ops::ControlFlow;
 
 use glam::Vec3A;
 
-use super::{Backfaces, Kernel, Ray, RayCastSettings};
+use super::{Backfaces, InstanceScope, Kernel, Ray, RayCastSettings};
 use crate::bvh::BoxRay;
 use crate::isa::{Isa, PerIsa};
 use crate::kernel::{RayLanes, ShearedLanes};
@@ -54,7 +54,8 @@ impl Scene {
             #[inline(always)]
             |first, count, t_max| {
                 for &index in top.members(first, count) {
-                    let Some(inst) = self.culled(index, origin, direction, settings, t_min, *t_max)
+                    let Some(inst) =
+                        self.culled(index, origin, direction, &settings.scope, t_min, *t_max)
                     else {
                         continue;
                     };
@@ -75,30 +76,30 @@ impl Scene {
         )
     }
 
-    /// The instance at `index` if a query visits it and the ray can meet its
-    /// world sphere within `[t_min, t_max]`: the per-instance cull, inlined
-    /// into the top-level walk so that a rejected instance costs no call.
+    /// The instance at `index` if it is live, `scope` takes it and the ray
+    /// can meet its world sphere within `[t_min, t_max]`: the per-instance
+    /// cull of every walk of the top level, inlined into it so that a
+    /// rejected instance costs no call.
     #[inline(always)]
-    fn culled(
+    pub(crate) fn culled(
         &self,
         index: u32,
         origin: Vec3A,
         direction: Vec3A,
-        settings: &RayCastSettings,
+        scope: &InstanceScope,
         t_min: f32,
         t_max: f32,
     ) -> Option<&Instance> {
         let inst = self.instances[index as usize].as_ref()?;
-        (settings.scope.accepts(InstanceId(index), inst.mask)
+        (scope.accepts(InstanceId(index), inst.mask)
             && inst
                 .world_sphere
                 .intersects_ray(origin, direction, t_min, t_max))
         .then_some(inst)
     }
 
-    /// One instance: the ray into model space as `L⁻¹·(o − T)` (subtract
-    /// first, so large translations cancel before anything is rounded) and
-    /// `L⁻¹·d` (never re-normalised, so `t` is shared), then the model BVH.
+    /// One instance: the ray into model space ([`Instance::local_ray`]),
+    /// then the model BVH.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn instance_hits<I: Isa>(
@@ -111,9 +112,7 @@ impl Scene {
         t_max: &mut f32,
         mut visit: impl FnMut(ModelHit, &mut f32) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
-        let inverse = inst.local_from_world.matrix3;
-        let local_origin = inverse * (origin - inst.world_from_local.translation);
-        let local_direction = inverse * direction;
+        let (local_origin, local_direction) = inst.local_ray(origin, direction);
         let local = match settings.kernel {
             Kernel::MollerTrumbore => {
                 LocalRay::MollerTrumbore(RayLanes::new(local_origin, local_direction))

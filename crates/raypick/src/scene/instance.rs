@@ -1,7 +1,7 @@
 //! One placement of a model: its transform, the inverse and normal matrix
 //! cached with it, its mask and where it came from.
 
-use glam::{Affine3A, Mat3A};
+use glam::{Affine3A, Mat3A, Vec3A};
 
 use super::{ModelId, SceneError, Source};
 use crate::bounds::{BoundingSphere, COORDINATE_LIMIT};
@@ -37,6 +37,18 @@ impl Instance {
     /// tangent handedness flip in world space.
     pub fn is_mirrored(&self) -> bool {
         self.mirrored
+    }
+
+    /// The world ray `origin + t·direction` in model space: `L⁻¹·(o − T)`
+    /// (subtract first, so large translations cancel before anything is
+    /// rounded) and `L⁻¹·d` (never re-normalised, so `t` is shared).
+    #[inline(always)]
+    pub(crate) fn local_ray(&self, origin: Vec3A, direction: Vec3A) -> (Vec3A, Vec3A) {
+        let inverse = self.local_from_world.matrix3;
+        (
+            inverse * (origin - self.world_from_local.translation),
+            inverse * direction,
+        )
     }
 
     /// An instance of `model` (whose id is `id`) with everything cached
