@@ -9,8 +9,9 @@
 //! raypick's `Medium` and `Fast` presets, obvhs's own `medium_build`
 //! pipeline on the same triangles (PLOC on the triangles' real boxes, no
 //! tie-breaking stand-ins, no 8-wide collapse or leaf packets), and, with
-//! the `embree` feature, Embree's medium flat build on one thread: where a
-//! model build's time goes against the references, in one run.
+//! the `embree` feature, Embree's medium flat build (its own build time,
+//! on as many threads as raypick's build): where a model build's time goes
+//! against the references, in one run.
 //!
 //! `cargo bench -p raypick-eval --bench build_shapes` (set
 //! `BUILD_SHAPES_MAX=100000` to stop at 10^5; `-- build_models` for the
@@ -76,15 +77,25 @@ fn build_models(c: &mut Criterion) {
         {
             use raypick_eval::embree::{EmbreeLayout, EmbreeQuality, EmbreeScene};
             let scene = raypick_eval::workload::model_scene(mesh.clone(), BvhPreset::Fastest).scene;
-            group.bench_function(BenchmarkId::new("embree-medium-1-thread", name), |b| {
-                b.iter(|| {
-                    EmbreeScene::try_new_on_threads(
-                        &scene,
-                        EmbreeQuality::Medium,
-                        EmbreeLayout::Flat,
-                        1,
-                    )
-                    .expect("Embree builds")
+            // Embree's own build time, as raypick's and obvhs's: its device
+            // creation and buffer copies are left out; on as many threads as
+            // raypick's build.
+            let threads = raypick_eval::preset_bench::build_threads();
+            group.bench_function(BenchmarkId::new("embree-medium", name), |b| {
+                b.iter_custom(|iterations| {
+                    (0..iterations)
+                        .map(|_| {
+                            let embree = EmbreeScene::try_new_on_threads(
+                                &scene,
+                                EmbreeQuality::Medium,
+                                EmbreeLayout::Flat,
+                                threads,
+                            )
+                            .expect("Embree builds");
+                            let t = embree.build_time();
+                            t.models + t.top
+                        })
+                        .sum()
                 })
             });
         }

@@ -11,12 +11,6 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, Criterion};
 use raypick::{load_scene, LoadOptions, Model};
 
-const MODELS: [(&str, &str); 3] = [
-    ("bunny", "obj/stanford_bunny/stanford-bunny.obj"),
-    ("dragon", "obj/stanford_dragon/dragon_vrip_res2.obj"),
-    ("teapot", "obj/teapot_uv/teapot.obj"),
-];
-
 fn load(c: &mut Criterion) {
     let Some(dir) = raypick_eval::models::models_dir() else {
         return;
@@ -27,7 +21,7 @@ fn load(c: &mut Criterion) {
         .sample_size(10)
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(3));
-    for (name, file) in MODELS {
+    for (name, file) in raypick_eval::models::SHARED_MESHES {
         let path = dir.join(file);
         let loaded = load_scene(&path, &options).expect("model loads");
         let (mut vertices, mut triangles, mut mesh_bytes, mut bvh_bytes) = (0, 0, 0, 0);

@@ -70,8 +70,6 @@ pub struct PresetConfig {
     pub picks: usize,
     /// Builds timed per (scene, preset); the median is reported.
     pub build_runs: usize,
-    /// Also the shared real models.
-    pub models: bool,
 }
 
 impl PresetConfig {
@@ -81,7 +79,6 @@ impl PresetConfig {
         Self {
             picks: if quick { 500 } else { 3000 },
             build_runs: if quick { 1 } else { 3 },
-            models: true,
         }
     }
 }
@@ -95,8 +92,8 @@ struct Picker<'a> {
     pick: Box<dyn Fn(&Ray) -> bool + 'a>,
 }
 
-/// Every preset (and the references) on [`LADDER_RUNG`] and, with
-/// `config.models`, the shared models, calling `on_row` as each row is
+/// Every preset (and the references) on [`LADDER_RUNG`] and the shared
+/// models, calling `on_row` as each row is
 /// measured. An error where the models folder is required and absent or a
 /// model does not load.
 pub fn run(
@@ -105,9 +102,7 @@ pub fn run(
 ) -> Result<PresetReport, String> {
     let (name, triangles) = LADDER_RUNG;
     let mut scenes = vec![(name, teapot_mesh(teapot_subdivisions_for(triangles)))];
-    if config.models {
-        scenes.extend(shared_meshes()?);
-    }
+    scenes.extend(shared_meshes()?);
     let mut report = PresetReport::default();
     for (name, mesh) in scenes {
         measure_scene(name, mesh, config, &mut |row| {
@@ -232,7 +227,7 @@ fn references(w: &Workload, triangles: usize) -> Vec<Picker<'_>> {
 /// The threads Embree builds on: one, like raypick's build, unless
 /// raypick's `parallel` feature is on (then all, 0).
 #[cfg(feature = "embree")]
-fn build_threads() -> u32 {
+pub fn build_threads() -> u32 {
     if cfg!(feature = "parallel") {
         0
     } else {
@@ -357,7 +352,6 @@ mod tests {
         let config = PresetConfig {
             picks: 60,
             build_runs: 2,
-            models: false,
         };
         let mut rows = Vec::new();
         measure_scene(
@@ -366,7 +360,7 @@ mod tests {
             &config,
             &mut |r| rows.push(r.clone()),
         );
-        let refs = rows.iter().filter(|r| r.engine != "raypick").count() / SETS.len();
+        let refs = usize::from(cfg!(feature = "embree")) + usize::from(cfg!(feature = "tinybvh"));
         assert_eq!(rows.len(), SETS.len() * (BvhPreset::ALL.len() + refs));
         for set in SETS {
             for preset in BvhPreset::ALL {
