@@ -74,6 +74,7 @@ fn pick_lines(c: &mut Criterion) {
     let got = w.scene.pick_lines(&w.camera, x, y, W, H, &settings);
     let want =
         line_oracle::pick_lines(&w.scene, &image, DVec2::new(x as f64, y as f64), 8.0, false);
+    assert!(want.is_some(), "nothing to pick at the centre");
     assert_eq!(
         got.map(|g| g.instance()),
         want.map(|w| w.instance),
@@ -139,6 +140,7 @@ fn snap(c: &mut Criterion) {
         let cursor = DVec2::new(x as f64, y as f64);
         let got = w.scene.snap(&w.camera, x, y, W, H, &settings);
         let want = select_oracle::snap(&w.scene, &image, cursor, 8.0, to, false);
+        assert!(want.is_some(), "{name}: nothing to snap to");
         assert_eq!(
             got.map(|g| (g.instance, g.feature, g.primitive)),
             want.map(|w| (w.instance, w.feature, w.primitive))

@@ -11,7 +11,7 @@ use std::collections::BTreeSet;
 use glam::{Affine3A, Vec2, Vec3};
 use raypick::idbuffer::IdBufferSettings;
 use raypick::query::InstanceFilter;
-use raypick::select::{Region, SelectMode, SelectSettings, DEFAULT_NEAR};
+use raypick::select::{Region, SelectMode, SelectSettings};
 use raypick::{
     Backfaces, Camera, InstanceId, Kernel, Model, Projection, Ray, RayCastSettings, Scene, Scoped,
 };
@@ -162,10 +162,7 @@ fn each_settings_type_keeps_its_defaults() {
     assert_eq!((rays.t_min, rays.t_max), (0.0, f32::INFINITY));
     assert_eq!(rays.kernel, Kernel::Watertight);
     let select = SelectSettings::default();
-    assert_eq!(
-        (select.mode, select.near),
-        (SelectMode::Touching, DEFAULT_NEAR)
-    );
+    assert_eq!((select.mode, select.near), (SelectMode::Touching, 1e-3));
     let id_buffer = IdBufferSettings::default();
     assert_eq!((id_buffer.near, id_buffer.barycentrics), (0.0, true));
 }

@@ -323,9 +323,9 @@ fn a_segment_over_a_lasso_notch_touches_but_is_not_enclosed() {
     .unwrap();
     use SelectMode::*;
     assert_eq!(select(&scene, &camera, &lasso, Touching), [0]);
-    // Regression: the model's box projects to this same segment (a
-    // rectangle of no area), which the polygon-in-polygon test took inside
-    // the lasso, so the instance was taken whole without a test of its own.
+    // Regression guard: the model's box projects to this same segment (a
+    // rectangle of no area), which must not count as inside the lasso (the
+    // instance is then tested part by part).
     assert!(select(&scene, &camera, &lasso, Enclosed).is_empty());
     // The segment from (−0.75, 0) to (−0.5, 1)... a part of it in the left
     // shoulder only: pixels (230, 240) to (260, 120) is inside.
@@ -502,7 +502,7 @@ fn a_segment_behind_a_wall_is_snapped_only_through() {
     let camera = ortho();
     let s = SnapSettings::default().with_radius(4.0).with_to(Snap::Edge);
     let visible = scene.snap(&camera, 330.0, 242.0, 640, 480, &s);
-    assert!(visible.is_none_or(|h| h.instance.0 == 1), "{visible:?}");
+    assert!(visible.is_none(), "{visible:?}");
     let through = scene
         .snap(
             &camera,

@@ -128,13 +128,9 @@ pub fn check_snap(
         height,
         &settings,
     );
-    let key = |i, f, p| (i, f, p);
     match (&got, &want) {
         (None, None) => {}
-        (Some(g), Some(w))
-            if key(g.instance, g.feature, g.primitive)
-                != key(w.instance, w.feature, w.primitive) =>
-        {
+        (Some(g), Some(w)) if (g.instance, g.feature) != (w.instance, w.feature) => {
             // A tie that rounding decides: two features equally near the
             // cursor in exact arithmetic (two edges through the vertex
             // nearest it, say).
@@ -147,6 +143,9 @@ pub fn check_snap(
             );
         }
         (Some(g), Some(w)) => {
+            // The same feature: what it belongs to (triangles before a
+            // segment or point that shares it) is no tie.
+            prop_assert_eq!(g.primitive, w.primitive, "seed {}", seed);
             prop_assert!(
                 (g.pixel_distance as f64 - w.distance).abs() < 1e-4,
                 "seed {}: {:?} vs {}",
