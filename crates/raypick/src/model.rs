@@ -380,12 +380,16 @@ impl Model {
     /// every ancestor's, `keep` accepts (model-space boxes): region
     /// selection and snapping cull by a frustum this way. `visit` may
     /// break. A triangle split across leaves (the `Slow` presets) is
-    /// visited once per leaf.
+    /// visited once per leaf. Nothing for a mesh without triangles (its BVH
+    /// is not built for it).
     pub(crate) fn for_each_triangle_where(
         &self,
         mut keep: impl FnMut(&Aabb) -> bool,
         mut visit: impl FnMut(u32) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
+        if self.mesh.triangles().is_empty() {
+            return ControlFlow::Continue(());
+        }
         let Accel { bvh, packets } = self.accel();
         let classify = |b: &Aabb| if keep(b) { Cull::Partial } else { Cull::Out };
         bvh.for_each_leaf_where(classify, |first, count, _| {

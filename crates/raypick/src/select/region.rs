@@ -436,7 +436,7 @@ fn touching_instances(view: &View, region: &Region) -> IdSet {
             return true;
         }
         let planes = view.planes(inst, lo, hi);
-        (!model.mesh().triangles().is_empty() && instance_touches(view, inst, region, &planes))
+        instance_touches(view, inst, region, &planes)
             || line_region::wires_touch(view, inst, region, &planes)
     })
 }
@@ -446,11 +446,7 @@ fn enclosed_instances(view: &View, region: &Region) -> IdSet {
         if view.box_inside(inst, &model.aabb(), holds_rect) {
             return true;
         }
-        let (seen, escaped) = if model.mesh().triangles().is_empty() {
-            (false, false)
-        } else {
-            triangles_enclosed(view, inst, region, holds_rect)
-        };
+        let (seen, escaped) = triangles_enclosed(view, inst, region, holds_rect);
         if escaped {
             return false;
         }
@@ -470,8 +466,7 @@ fn triangles_enclosed(
     holds_rect: &dyn Fn(DVec2, DVec2) -> bool,
 ) -> (bool, bool) {
     let seen = Cell::new(false);
-    let mut escaped = false;
-    let _ = view.for_each_triangle(
+    let escaped = view.for_each_triangle(
         inst,
         view.opens_unless_inside(inst, holds_rect, &seen),
         |t| {
@@ -484,10 +479,9 @@ fn triangles_enclosed(
             if region.holds(&poly[..n]) {
                 ControlFlow::Continue(())
             } else {
-                escaped = true;
                 ControlFlow::Break(())
             }
         },
     );
-    (seen.get(), escaped)
+    (seen.get(), escaped.is_break())
 }
