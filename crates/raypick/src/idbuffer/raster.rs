@@ -136,7 +136,7 @@ pub(crate) fn sample_bounds(corners: Corners, near: f64, scissor: Rect) -> Optio
 /// part clipped to it; unbounded (±∞) when that part reaches the eye plane;
 /// `None` when nothing is in front.
 pub(crate) fn screen_box(corners: Corners, near: f64) -> Option<(DVec2, DVec2)> {
-    if corners.iter().all(|c| c.h.z > 0.0 && c.forward >= near) {
+    if corners.iter().all(|c| c.in_front(near)) {
         let p = corners.map(|c| c.pixel);
         Some((p[0].min(p[1]).min(p[2]), p[0].max(p[1]).max(p[2])))
     } else {

@@ -31,6 +31,15 @@ pub(crate) struct Corner {
     pub forward: f64,
 }
 
+impl Corner {
+    /// Whether the point is in front of the near plane at view depth
+    /// `near` and projects (`w > 0`).
+    #[inline]
+    pub fn in_front(&self, near: f64) -> bool {
+        self.forward >= near && self.h.z > 0.0
+    }
+}
+
 /// The five linear functions of a point `(p, 1)` that make a [`Corner`]:
 /// `x·w`, `y·w`, `w`, depth, view depth.
 #[derive(Clone, Copy, Debug, PartialEq)]

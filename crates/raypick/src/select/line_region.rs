@@ -31,7 +31,7 @@ pub(super) fn project_wire(view: &View, inst: &InstanceView, wire: Wire) -> ([DV
         Wire::Point(k) => {
             let p = mesh.positions()[mesh.points()[k as usize] as usize];
             let c = inst.rows().local_corner(p);
-            if c.forward >= view.near && c.h.z > 0.0 {
+            if c.in_front(view.near) {
                 ([c.pixel; 2], 1)
             } else {
                 ([DVec2::ZERO; 2], 0)

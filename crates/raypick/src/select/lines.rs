@@ -227,7 +227,7 @@ impl Scene {
                             Wire::Point(k) => {
                                 let p = mesh.positions()[mesh.points()[k as usize] as usize];
                                 let c = inst.rows().local_corner(p);
-                                if !(c.forward >= view.near && c.h.z > 0.0) {
+                                if !c.in_front(view.near) {
                                     return ControlFlow::Continue(());
                                 }
                                 (c.pixel.distance(cursor), world(p), 0.0)

@@ -255,7 +255,7 @@ impl Scene {
                     }
                 };
                 let corner = |v: u32| inst.rows().local_corner(mesh.positions()[v as usize]);
-                let in_front = |c: &Corner| c.forward >= view.near && c.h.z > 0.0;
+                let in_front = |c: &Corner| c.in_front(view.near);
                 // An edge's distance and nearest pixel, clipped from the
                 // corner of its smaller vertex index to its larger's (`a`,
                 // `b` in that order), so that the triangles sharing it and a

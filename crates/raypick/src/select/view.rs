@@ -271,7 +271,7 @@ impl<'a> View<'a> {
                 pick(2, b.min.y, b.max.y),
                 pick(4, b.min.z, b.max.z),
             ));
-            if !(c.forward >= self.near && c.h.z > 0.0) {
+            if !c.in_front(self.near) {
                 return false;
             }
             lo = lo.min(c.pixel);
